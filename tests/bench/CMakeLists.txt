@@ -5,6 +5,7 @@
 # them (bench_<name>_peers.py), driven by tests/bench/run_<name>.sh, which print
 # one side-by-side table.
 find_package(benchmark QUIET)
+find_package(igraph QUIET)   # libigraph-dev: peer in the clique benchmark
 file(GLOB bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp")
 foreach(src ${bench_sources})
   get_filename_component(name ${src} NAME_WE)
@@ -18,6 +19,12 @@ foreach(src ${bench_sources})
       if(c STREQUAL "benchmark")
         if(TARGET benchmark::benchmark)
           list(APPEND libs benchmark::benchmark)
+        else()
+          set(ok OFF)
+        endif()
+      elseif(c STREQUAL "igraph")
+        if(TARGET igraph::igraph)
+          list(APPEND libs igraph::igraph)
         else()
           set(ok OFF)
         endif()
