@@ -140,6 +140,7 @@ struct CloudMetadata {
   Eigen::Vector3d scale = Eigen::Vector3d::Zero();
   std::string source_format;                       ///< "las", "ply", "xyz" ... (informational)
   std::vector<VariableLengthRecord> vlrs;          ///< LAS VLRs/EVLRs other than those the writer regenerates
+  std::vector<std::string> comments;               ///< free-text header comments (PLY `comment`/`obj_info` lines, ...)
   std::uint16_t las_file_source_id = 0;
   std::uint16_t las_global_encoding = 0;
   std::string las_system_identifier;
