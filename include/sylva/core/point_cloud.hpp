@@ -23,6 +23,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <variant>
@@ -149,6 +150,9 @@ struct CloudMetadata {
   std::uint16_t las_creation_year = 0;
   int las_version_minor = 0;                       ///< 0 = unknown
   int las_point_format = -1;                       ///< -1 = unknown
+  /// LAS coordinate offset of the file read (world, m); the LAS writer reuses it
+  /// (same integers on a round trip) when the points still fit 32-bit integers.
+  std::optional<Eigen::Vector3d> las_offset;
 };
 
 /// Point cloud: double positions relative to a double origin plus named attributes.
