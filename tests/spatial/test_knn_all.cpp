@@ -1,0 +1,161 @@
+#include "sylva/spatial/knn_all.hpp"
+#include "sylva/core/point_cloud.hpp"
+#include "sylva/spatial/detail/morton.hpp"
+#include "oracle.hpp"
+
+#include <doctest/doctest.h>
+
+#include <random>
+#include <vector>
+
+using namespace sylva;
+using oracle::Pts;
+
+TEST_CASE("knn_all rows equal brute force exactly on a duplicate-heavy lattice cloud") {
+  const Pts pts = oracle::duplicate_heavy(2000, 21);
+  spatial::KdTree<Pts> tree(pts);
+  const auto t = spatial::knn_all(tree, 15);
+  REQUIRE(t.rows == pts.size());
+  REQUIRE(t.k == 15);
+  REQUIRE(t.indices.size() == pts.size() * 15);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const auto bf = oracle::sorted_by_distance(pts, pts[i]);
+    for (std::size_t j = 0; j < 15; ++j) {
+      CHECK(t.index(i, j) == bf[j].second);
+      CHECK(static_cast<double>(t.sq_dist(i, j)) == bf[j].first);
+    }
+  }
+}
+
+TEST_CASE("knn_all with exclude_self drops exactly the query's own index") {
+  const Pts pts = oracle::duplicate_heavy(1500, 22);
+  spatial::KdTree<Pts> tree(pts);
+  spatial::KnnAllOptions opt;
+  opt.exclude_self = true;
+  const auto t = spatial::knn_all(exec::par{2}, tree, 12, opt);
+  REQUIRE(t.k == 12);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    auto bf = oracle::sorted_by_distance(pts, pts[i]);
+    bf.erase(std::remove_if(bf.begin(), bf.end(), [&](const auto& e) { return e.second == i; }), bf.end());
+    for (std::size_t j = 0; j < 12; ++j) {
+      CHECK(t.index(i, j) != i);
+      CHECK(t.index(i, j) == bf[j].second);
+    }
+  }
+  // k >= n with exclude_self: rows of n - 1
+  const Pts small = oracle::collinear(9);
+  spatial::KdTree<Pts> ts(small);
+  const auto all = spatial::knn_all(ts, 100, opt);
+  CHECK(all.k == 8);
+  CHECK(spatial::knn_all(ts, 100).k == 9);
+}
+
+TEST_CASE("knn_all is identical for seq and par with any thread count") {
+  const Pts pts = oracle::clustered(30000, 23);
+  spatial::KdTree<Pts> tree(pts);
+  const auto s = spatial::knn_all(exec::seq{}, tree, 20);
+  for (unsigned th : {1u, 2u, 3u, 7u}) {
+    const auto p = spatial::knn_all(exec::par{th}, tree, 20);
+    CHECK(p.indices == s.indices);
+    CHECK(p.sq_dists == s.sq_dists);
+  }
+  // and each row is what a single query returns
+  for (std::size_t i = 0; i < pts.size(); i += 997) {
+    const auto nb = tree.knn(pts[i], 20);
+    CHECK(std::equal(nb.indices.begin(), nb.indices.end(), s.row(i)));
+  }
+  spatial::KnnAllOptions nod;
+  nod.distances = false;
+  const auto p = spatial::knn_all(exec::par{2}, tree, 20, nod);
+  CHECK(p.sq_dists.empty());
+  CHECK(p.indices == s.indices);
+}
+
+TEST_CASE("knn_all for another point set equals per-query knn, seq and par") {
+  const Pts pts = oracle::uniform(8000, 24);
+  const Pts queries = oracle::uniform(5000, 25, 60.0);
+  spatial::KdTree<Pts> tree(pts);
+  const auto s = spatial::knn_all(tree, queries, 7);
+  const auto p = spatial::knn_all(exec::par{3}, tree, queries, 7);
+  CHECK(s.rows == queries.size());
+  CHECK(p.indices == s.indices);
+  CHECK(p.sq_dists == s.sq_dists);
+  for (std::size_t i = 0; i < queries.size(); ++i) {
+    const auto nb = tree.knn(queries[i], 7);
+    REQUIRE(std::equal(nb.indices.begin(), nb.indices.end(), s.row(i)));
+    // brute-force check of the nearest distance
+    if (i % 50 == 0) {
+      const auto bf = oracle::sorted_by_distance(pts, queries[i]);
+      CHECK(std::abs(static_cast<double>(s.sq_dist(i, 0)) - bf[0].first) <= 1e-5 * (1 + bf[0].first));
+    }
+  }
+  Pts bad = queries;
+  bad[17].x() = std::nan("");
+  CHECK_THROWS_WITH_AS(spatial::knn_all(tree, bad, 3), doctest::Contains("knn_all: query 17 has a non-finite coordinate"),
+                       Error);
+}
+
+TEST_CASE("knn_all on a PointCloud does not depend on the cloud's origin") {
+  const Pts base = oracle::clustered(5000, 26);
+  PointCloud a, b;
+  b.set_origin({5e5, 7e6, 300});
+  for (const auto& p : base) {
+    a.push_back_local(p);
+    b.push_back_local(p);
+  }
+  spatial::KdTree<PointCloud> ta(a), tb(b);
+  const auto ra = spatial::knn_all(exec::par{2}, ta, 10);
+  const auto rb = spatial::knn_all(exec::par{2}, tb, 10);
+  CHECK(ra.indices == rb.indices);
+  CHECK(ra.sq_dists == rb.sq_dists);
+}
+
+TEST_CASE("knn_all edge cases: empty tree, k = 0, cancellation") {
+  const Pts none;
+  spatial::KdTree<Pts> empty(none);
+  const auto e = spatial::knn_all(exec::par{2}, empty, 5);
+  CHECK(e.rows == 0);
+  CHECK(e.indices.empty());
+  const Pts pts = oracle::uniform(5000, 27);
+  spatial::KdTree<Pts> tree(pts);
+  const auto z = spatial::knn_all(tree, 0);
+  CHECK(z.rows == 5000);
+  CHECK(z.k == 0);
+  CHECK(z.indices.empty());
+  spatial::KnnAllOptions opt;
+  int calls = 0;
+  opt.progress = [&](double f) {
+    ++calls;
+    return f < 0.3;
+  };
+  CHECK_THROWS_AS(spatial::knn_all(exec::par{2}, tree, 5, opt), Cancelled);
+  CHECK(calls >= 1);
+  double last = 0;
+  opt.progress = [&](double f) {
+    CHECK(f >= last);
+    last = f;
+    return true;
+  };
+  spatial::knn_all(exec::seq{}, tree, 5, opt);
+  CHECK(last == 1.0);
+}
+
+TEST_CASE("Morton codes interleave bits (bit-by-bit oracle) and the order is a permutation") {
+  std::mt19937_64 rng(28);
+  std::uniform_int_distribution<std::uint64_t> u(0, (1u << 21) - 1);
+  for (int t = 0; t < 1000; ++t) {
+    const std::uint64_t x = u(rng), y = u(rng), z = u(rng);
+    std::uint64_t ref = 0;
+    for (int b = 0; b < 21; ++b) {
+      ref |= ((x >> b) & 1u) << (3 * b);
+      ref |= ((y >> b) & 1u) << (3 * b + 1);
+      ref |= ((z >> b) & 1u) << (3 * b + 2);
+    }
+    CHECK(spatial::detail::morton3(x, y, z) == ref);
+  }
+  std::vector<float> xyz;
+  for (const auto& p : oracle::uniform(1000, 29)) xyz.insert(xyz.end(), {float(p.x()), float(p.y()), float(p.z())});
+  auto perm = spatial::detail::morton_order(xyz.data(), 1000);
+  std::sort(perm.begin(), perm.end());
+  for (std::uint32_t i = 0; i < 1000; ++i) CHECK(perm[i] == i);
+}
