@@ -116,8 +116,8 @@ PlaneFit fit_plane(std::size_t n, Get&& get) {
 /// @param pts points (duplicates are skipped)
 /// @return triangles as index triples into pts, counter-clockwise.
 /// Complexity O(n²); meant for neighbourhoods of up to a few hundred points. The
-/// coordinates are normalised to the unit disc first; a bounding triangle at 64
-/// units is used, so hull slivers with a circumradius above ~64 extents may be
+/// coordinates are normalised to the unit disc first; a bounding triangle at 1e5
+/// units is used, so hull slivers with a circumradius above ~1e5 extents may be
 /// missing (they carry no area).
 inline std::vector<std::array<int, 3>> delaunay_2d(const std::vector<Eigen::Vector2d>& pts) {
   std::vector<std::array<int, 3>> out;
@@ -131,7 +131,7 @@ inline std::vector<std::array<int, 3>> delaunay_2d(const std::vector<Eigen::Vect
   if (!(r > 0.0)) return out;
   std::vector<Eigen::Vector2d> q(static_cast<std::size_t>(n) + 3);
   for (int i = 0; i < n; ++i) q[static_cast<std::size_t>(i)] = (pts[static_cast<std::size_t>(i)] - c) / r;
-  const double big = 64.0;
+  const double big = 1e5;
   q[static_cast<std::size_t>(n)] = {-big * std::sqrt(3.0), -big};
   q[static_cast<std::size_t>(n) + 1] = {big * std::sqrt(3.0), -big};
   q[static_cast<std::size_t>(n) + 2] = {0.0, 2.0 * big};
