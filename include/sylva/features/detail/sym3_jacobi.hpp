@@ -82,7 +82,10 @@ inline void sym3_jacobi(const Eigen::Matrix3d& A_in, Eigen::Vector3d& values, Ei
     for (int k = 0; k < 3; ++k) vectors(k, j) = v[k][idx[j]];
   }
   // Right-handed basis: third vector = first × second (flips its sign at most).
-  if (vectors.col(0).cross(vectors.col(1)).dot(vectors.col(2)) < 0.0) vectors.col(2) = -vectors.col(2);
+  const Eigen::Matrix3d& V = vectors;
+  const double det = V(0, 0) * (V(1, 1) * V(2, 2) - V(2, 1) * V(1, 2)) - V(0, 1) * (V(1, 0) * V(2, 2) - V(2, 0) * V(1, 2)) +
+                     V(0, 2) * (V(1, 0) * V(2, 1) - V(2, 0) * V(1, 1));
+  if (det < 0.0) vectors.col(2) = -vectors.col(2);
 }
 
 /// Eigenvalues only, descending, of a symmetric 3×3 matrix in closed form
