@@ -43,6 +43,8 @@
 #include "sylva/features/neighbourhood.hpp"
 #include "sylva/features/optimal_neighbourhood.hpp"
 #include "sylva/spatial/kd_tree.hpp"
+#include "sylva/spatial/knn_all.hpp"
+#include "sylva/spatial/radius_all.hpp"
 
 #include <Eigen/Core>
 
@@ -127,6 +129,30 @@ struct FeatureChunk {
 /// Receives chunks in row order, from the calling thread.
 using FeatureSink = std::function<void(const FeatureChunk&)>;
 
+/// @brief Precomputed neighbourhoods: row i lists the neighbours of point i (nearest
+///        first where the order matters: optimal k). Either fixed-length rows
+///        (`offsets == nullptr`, `k` entries each) or compressed rows (`offsets`,
+///        rows + 1 entries). A view: the arrays must outlive the call.
+struct NeighbourLists {
+  const std::uint32_t* indices = nullptr;  ///< neighbour indices into the point range
+  const std::size_t* offsets = nullptr;    ///< rows + 1 offsets, or nullptr for fixed rows
+  std::size_t k = 0;                       ///< entries per row when offsets == nullptr
+  std::size_t rows = 0;                    ///< must equal the number of points
+
+  /// From spatial::knn_all's table.
+  template <class Scalar>
+  static NeighbourLists of(const spatial::KnnResult<Scalar>& r) {
+    return {r.indices.data(), nullptr, r.k, r.rows};
+  }
+  /// From spatial::radius_all's compressed rows.
+  template <class Scalar>
+  static NeighbourLists of(const spatial::RadiusResult<Scalar>& r) {
+    return {r.indices.data(), r.offsets.data(), 0, r.rows()};
+  }
+  std::size_t begin(std::size_t i) const { return offsets ? offsets[i] : i * k; }
+  std::size_t end(std::size_t i) const { return offsets ? offsets[i + 1] : (i + 1) * k; }
+};
+
 namespace detail {
 
 /// Points seen from above: (x, y, 0) of a packed double array (for cylinders).
@@ -174,10 +200,12 @@ namespace detail {
 class FeatureEngine {
 public:
   template <class Range>
-  FeatureEngine(const Range& points, const FeatureOptions& options) : opt_(options) {
+  FeatureEngine(const Range& points, const FeatureOptions& options, const NeighbourLists* given = nullptr)
+      : opt_(options), given_(given) {
     options.neighbourhood.validate();
     n_ = point_count(points);
     if (n_ == 0) fail("features::compute_features: the point range is empty");
+    if (given) check_lists(*given);
     // Double copy centred on the bounding-box centre (translation-invariant sums).
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
     for (std::size_t i = 0; i < n_; ++i) {
@@ -211,6 +239,7 @@ public:
     // Trees over the centred copy (3D, or plan view for cylinders).
     const LocalRange local{&xyz_};
     local_ = std::make_unique<LocalRange>(local);
+    if (given_) return;  // neighbourhoods are given: no tree
     if (opt_.neighbourhood.type == NeighbourhoodType::cylinder) {
       plan_ = std::make_unique<PlanView>(PlanView{&xyz_});
       tree2_ = std::make_unique<spatial::KdTree<PlanView, float>>(*plan_);
@@ -235,6 +264,19 @@ public:
   }
 
 private:
+  void check_lists(const NeighbourLists& g) const {
+    if (g.rows != n_)
+      fail("features::neighbourhood_features: the neighbour lists have ", g.rows, " rows, the range has ", n_, " points");
+    if (!g.indices && g.end(n_ - 1) > 0) fail("features::neighbourhood_features: the neighbour lists have no index array");
+    for (std::size_t i = 0; i < n_; ++i) {
+      const std::size_t b = g.begin(i), e = g.end(i);
+      if (e < b) fail("features::neighbourhood_features: row ", i, " has decreasing offsets (", b, " > ", e, ")");
+      for (std::size_t j = b; j < e; ++j)
+        if (g.indices[j] >= n_)
+          fail("features::neighbourhood_features: row ", i, " lists point ", g.indices[j], ", out of range (", n_, " points)");
+    }
+  }
+
   void resolve_columns(bool has_rgb, bool has_intensity) {
     const bool optimal = opt_.neighbourhood.type == NeighbourhoodType::optimal;
     auto available = [&](Feature f) {
@@ -275,6 +317,12 @@ private:
   /// Neighbour indices of point i into s.idx; returns their number.
   std::size_t neighbours(std::size_t i, Scratch& s) const {
     const Neighbourhood& nb = opt_.neighbourhood;
+    if (given_) {
+      const std::size_t b = given_->begin(i), m = given_->end(i) - b;
+      if (s.idx.size() < m) s.idx.resize(m);
+      std::copy(given_->indices + b, given_->indices + b + m, s.idx.begin());
+      return m;
+    }
     float q[3];
     if (tree3_) tree3_->to_packed(p(i), q);
     switch (nb.type) {
@@ -402,6 +450,7 @@ private:
   }
 
   FeatureOptions opt_;
+  const NeighbourLists* given_ = nullptr;
   std::size_t n_ = 0;
   Eigen::Vector3d centre_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d world_offset_ = Eigen::Vector3d::Zero();
@@ -479,6 +528,30 @@ std::vector<std::string> compute_features(const Policy& policy, const Range& poi
 template <class Policy, class Range, class = std::enable_if_t<exec::is_policy_v<Policy>>>
 FeatureTable compute_features(const Policy& policy, const Range& points, const FeatureOptions& options = {}) {
   const detail::FeatureEngine engine(points, options);
+  FeatureTable t;
+  t.names = engine.names();
+  t.rows = engine.size();
+  t.values.resize(t.rows * t.names.size());
+  t.valid.resize(t.rows);
+  Progress progress(options.progress, t.rows);
+  detail::run_rows(policy, engine, 0, t.rows, t.values.data(), t.valid.data(), progress);
+  progress.finish();
+  return t;
+}
+
+/// @brief Per-point features for neighbourhoods the caller computed (e.g. with
+///        spatial::knn_all or spatial::radius_all, or any other rule).
+///
+/// `options.neighbourhood` only tells how to read the rows: `optimal` searches k over
+/// each (nearest-first) row, `cylinder` measures `radius` horizontally and gives
+/// areal density; the other types take each row as the whole neighbourhood.
+/// @param lists one row per point of `points`
+/// @throws sylva::Error when the rows do not match the range (count, index range),
+///         plus the errors of compute_features.
+template <class Policy, class Range, class = std::enable_if_t<exec::is_policy_v<Policy>>>
+FeatureTable neighbourhood_features(const Policy& policy, const Range& points, const NeighbourLists& lists,
+                                    const FeatureOptions& options = {}) {
+  const detail::FeatureEngine engine(points, options, &lists);
   FeatureTable t;
   t.names = engine.names();
   t.rows = engine.size();
