@@ -5,3 +5,4 @@
 #include "sylva/spatial/kd_tree.hpp"
 #include "sylva/spatial/knn_all.hpp"
 #include "sylva/spatial/radius_all.hpp"
+#include "sylva/spatial/voxel_grid.hpp"
