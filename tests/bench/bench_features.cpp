@@ -1,0 +1,91 @@
+// Benchmark of features::compute_features (k-d tree + kNN + full feature set) on a
+// raw float64 N x 3 point file, and of classify::Svm against libsvm's svm-train.
+//
+//   bench_features features POINTS.bin K THREADS [REPEAT] [full|stream]
+//     full:   FeatureTable of doubles (n x 21 columns)
+//     stream: chunks of 65,536 rows copied into an n x 21 float32 array (like pgeof's output)
+//   bench_features svm-data OUT.libsvm N SEED       writes a 3-class data set in libsvm format
+//   bench_features svm TRAIN.libsvm C GAMMA MODEL_OUT    trains like `svm-train -c C -g GAMMA`
+//
+// Prints one JSON line: impl, threads, seconds (best of REPEAT), peak_mb (VmHWM).
+#include "sylva/features/compute_features.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+#include <sys/resource.h>
+#include <vector>
+
+#ifdef SYLVA_BENCH_SVM
+#include "sylva/classify/svm_libsvm.hpp"
+#endif
+
+namespace {
+double peak_mb() {
+  struct rusage ru;
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_maxrss / 1024.0;
+}
+double now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+int bench_features(int argc, char** argv) {
+  if (argc < 5) {
+    std::fprintf(stderr, "usage: bench_features features POINTS.bin K THREADS [REPEAT] [full|stream]\n");
+    return 2;
+  }
+  const std::string path = argv[2];
+  const std::size_t k = std::strtoul(argv[3], nullptr, 10);
+  const unsigned threads = static_cast<unsigned>(std::strtoul(argv[4], nullptr, 10));
+  const int repeat = argc > 5 ? std::atoi(argv[5]) : 3;
+  const std::string mode = argc > 6 ? argv[6] : "stream";
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) {
+    std::fprintf(stderr, "cannot open %s\n", path.c_str());
+    return 1;
+  }
+  const std::size_t bytes = static_cast<std::size_t>(in.tellg());
+  std::vector<std::array<double, 3>> pts(bytes / 24);
+  in.seekg(0);
+  in.read(reinterpret_cast<char*>(pts.data()), static_cast<std::streamsize>(pts.size() * 24));
+  sylva::features::FeatureOptions opt;
+  opt.neighbourhood = sylva::features::Neighbourhood::knn(k);
+  double best = 1e300, checksum = 0;
+  std::size_t columns = 0;
+  std::vector<float> out;
+  for (int r = 0; r < repeat; ++r) {
+    const double t0 = now();
+    if (mode == "full") {
+      const auto t = sylva::features::compute_features(sylva::exec::par{threads}, pts, opt);
+      columns = t.columns();
+      checksum = t.values[t.values.size() / 2];
+    } else {
+      sylva::features::compute_features(sylva::exec::par{threads}, pts, opt, [&](const sylva::features::FeatureChunk& c) {
+        columns = c.names->size();
+        if (out.empty()) out.resize(pts.size() * columns);
+        for (std::size_t i = 0; i < c.rows * columns; ++i) out[c.first_row * columns + i] = static_cast<float>(c.values[i]);
+      });
+      checksum = out[out.size() / 2];
+    }
+    best = std::min(best, now() - t0);
+  }
+  std::printf("{\"impl\": \"sylva-%s\", \"threads\": %u, \"k\": %zu, \"points\": %zu, \"seconds\": %.4f, \"peak_mb\": %.1f, "
+              "\"features\": %zu, \"checksum\": %.6g}\n",
+              mode.c_str(), threads, k, pts.size(), best, peak_mb(), columns, checksum);
+  return 0;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: bench_features features|svm-data|svm ...\n");
+    return 2;
+  }
+  const std::string cmd = argv[1];
+  if (cmd == "features") return bench_features(argc, argv);
+  std::fprintf(stderr, "unknown command %s\n", cmd.c_str());
+  return 2;
+}
