@@ -171,6 +171,15 @@ inline std::string ply_element_noun(const std::string& name) {
   return "'" + name + "' elements";
 }
 
+/// One header line of free text: CR/LF (which would end the header line) become spaces.
+/// The reader applies it too, so comment text survives read -> write -> read.
+inline std::string ply_one_line(std::string_view s) {
+  std::string r(s);
+  for (char& c : r)
+    if (c == '\n' || c == '\r') c = ' ';
+  return r;
+}
+
 /// Splits a header line into whitespace-separated tokens.
 inline std::vector<std::string_view> ply_tokens(std::string_view line) {
   std::vector<std::string_view> t;
@@ -224,7 +233,7 @@ inline PlyHeader parse_ply_header(const char* data, std::size_t n, const std::st
       if (!text.empty()) text.remove_prefix(1);
       if (t.size() >= 2 && t[1] == "crs") {
         std::string_view rest = text.substr(static_cast<std::size_t>(t[1].data() - text.data()) + 3);
-        h.crs = std::string(trim(rest));
+        h.crs = ply_one_line(trim(rest));
       } else if (t.size() >= 2 && t[1] == "sylva_offset") {
         parse_xyz(t, h.offset);
         h.has_offset = true;
@@ -232,12 +241,12 @@ inline PlyHeader parse_ply_header(const char* data, std::size_t n, const std::st
         parse_xyz(t, h.origin);
         h.has_origin = true;
       } else {
-        h.comments.emplace_back(text);
+        h.comments.push_back(ply_one_line(text));
       }
     } else if (kw == "obj_info") {
       std::string_view text = line.substr(static_cast<std::size_t>(kw.data() - line.data()) + kw.size());
       if (!text.empty()) text.remove_prefix(1);
-      h.comments.push_back("obj_info " + std::string(text));
+      h.comments.push_back("obj_info " + ply_one_line(text));
     } else if (kw == "format") {
       if (have_format) fail(name, ": line ", line_no, ": second 'format' line");
       if (t.size() != 3) fail(name, ": line ", line_no, ": expected 'format <encoding> 1.0'");

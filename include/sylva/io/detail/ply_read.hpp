@@ -165,11 +165,15 @@ struct PlyAsciiCursor {
   std::size_t line;  ///< line of the last token returned (1-based, whole file)
 
   bool next(std::string_view& tok) {
+    const std::size_t last = line;
     while (p < end && is_space(*p)) {
       if (*p == '\n') ++line;
       ++p;
     }
-    if (p == end) return false;
+    if (p == end) {
+      line = last;  // report the line of the last token, not the one after the final newline
+      return false;
+    }
     const char* b = p;
     while (p < end && !is_space(*p)) ++p;
     tok = std::string_view(b, static_cast<std::size_t>(p - b));

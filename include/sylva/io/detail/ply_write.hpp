@@ -17,14 +17,6 @@
 
 namespace sylva::io::detail {
 
-/// One header line of free text: newlines (which would end the header line) become spaces.
-inline std::string ply_one_line(const std::string& s) {
-  std::string r = s;
-  for (char& c : r)
-    if (c == '\n' || c == '\r') c = ' ';
-  return r;
-}
-
 /// Writes `cloud` as a PLY vertex element. Positions: world x,y,z as double when
 /// `double_positions` (plus `comment sylva_origin` so the origin survives), else
 /// float local coordinates plus `comment sylva_offset` (world = offset + stored).
