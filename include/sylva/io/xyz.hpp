@@ -13,7 +13,7 @@
 ///   quotes around a field is removed (no delimiters inside quotes), and one empty
 ///   field after a trailing delimiter is dropped. Decimal commas are not supported.
 /// - Header: `header` when set, else the first line is a header when any of its fields
-///   is not a number. A header line "//X,Y,Z" (CloudCompare) loses the "//".
+///   is not empty and not a number. A header line "//X,Y,Z" (CloudCompare) loses the "//".
 /// - Columns: `columns` when given ("x", "y", "z", "name:type", "skip"; types u8 i8
 ///   u16 i16 u32 i32 u64 i64 f32 f64, default f64), else the header's names (a header
 ///   field may itself say "intensity:u16"; x/y/z matched case-insensitively), else
@@ -147,7 +147,7 @@ struct Xyz {
       for (std::size_t j = 0; j < fields.size(); ++j) {
         if (!cols.empty() && j < cols.size() && cols[j].kind == TextColumn::Kind::skip) continue;
         double v = 0;
-        if (detail::parse_float(fields[j], v) == ParseStatus::not_a_number) header = true;
+        if (!fields[j].empty() && detail::parse_float(fields[j], v) == ParseStatus::not_a_number) header = true;
       }
     }
     if (!opts.columns.empty()) {
