@@ -507,7 +507,7 @@ TEST_CASE("LAS: point format and version chosen from the attributes and values")
   CHECK(chosen(d) == std::make_pair(6, 4));
   LasWriteOptions o;
   o.point_format = 1;
-  CHECK_THROWS_WITH_AS(chosen(d, o), doctest::Contains("point 2: classification = 40 does not fit LAS point format 1 (0..31)"),
+  CHECK_THROWS_WITH_AS(chosen(d, o), doctest::Contains("point 2: classification = 40 does not fit LAS point format 1 (integers 0..31)"),
                        sylva::Error);
   o.point_format = 7;
   o.version_minor = 2;
@@ -521,13 +521,17 @@ TEST_CASE("LAS: point format and version chosen from the attributes and values")
   PointCloud e(2);
   CHECK(chosen(e, v13) == std::make_pair(0, 3));
   CHECK(Las::read_header(tmp_path("choose.las")).header_size == 235);
-  // standard attributes of another type are converted (rounded, range-checked)
+  // standard attributes of another type are converted (integers only, range-checked)
   PointCloud f(3);
-  auto& cls = f.add<double>(attr::classification);
-  cls = {2.0, 5.0, 6.4};
+  f.add<double>(attr::classification) = {2.0, 5.0, 6.0};
   Las::write(tmp_path("conv.las"), f);
   CHECK(Las::read(tmp_path("conv.las")).get<std::uint8_t>(attr::classification) ==
         std::vector<std::uint8_t>{2, 5, 6});
+  f.get<double>(attr::classification)[1] = 6.4;
+  CHECK_THROWS_WITH_AS(Las::write(tmp_path("conv.las"), f),
+                       doctest::Contains("conv.las: point 1: classification = 6.4 does not fit LAS point format 0 "
+                                         "(integers 0..31)"),
+                       sylva::Error);
 }
 
 TEST_CASE("LAS: non-standard attributes become extra bytes of their type") {

@@ -654,15 +654,18 @@ inline int las_choose_format(const PointCloud& c, const LasWriteOptions& o, cons
   return gps ? (rgb ? 3 : 1) : (rgb ? 2 : 0);
 }
 
-/// Range of local coordinates of the cloud (empty: both zero).
-inline void las_local_bounds(const PointCloud& c, Eigen::Vector3d& lo, Eigen::Vector3d& hi) {
+/// Range of local coordinates of the cloud (empty: both zero); throws on NaN/inf.
+inline void las_local_bounds(const PointCloud& c, Eigen::Vector3d& lo, Eigen::Vector3d& hi, const std::string& path) {
   lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   hi = -lo;
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    const Eigen::Vector3d p = c.local(i);
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
+  const double* p = c.data();
+  for (std::size_t i = 0; i < c.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      const double v = p[3 * i + static_cast<std::size_t>(k)];
+      if (!std::isfinite(v)) fail(path, ": point ", i, " has a non-finite coordinate (", "xyz"[k], " = ", v, ")");
+      lo[k] = std::min(lo[k], v);
+      hi[k] = std::max(hi[k], v);
+    }
   if (c.empty()) lo = hi = Eigen::Vector3d::Zero();
 }
 
@@ -693,11 +696,7 @@ inline LasWriteConfig las_make_config(const std::string& path, const PointCloud&
   for (int k = 0; k < 3 && o.offset; ++k)
     if (!std::isfinite((*o.offset)[k])) fail(path, ": LAS offset ", "xyz"[k], " is not finite");
   Eigen::Vector3d lo, hi;
-  las_local_bounds(cloud, lo, hi);
-  if (!lo.allFinite() || !hi.allFinite()) {
-    for (std::size_t i = 0; i < cloud.size(); ++i)
-      if (!cloud.local(i).allFinite()) fail(path, ": point ", i, " has a non-finite coordinate");
-  }
+  las_local_bounds(cloud, lo, hi, path);
   std::vector<Eigen::Vector3d> candidates;
   if (o.offset) {
     candidates.push_back(*o.offset);
@@ -737,8 +736,11 @@ inline LasWriteConfig las_make_config(const std::string& path, const PointCloud&
     rec += attribute_type_size(a.type());
     C.extras.push_back(x);
   }
-  if (rec > 65535) fail(path, ": ", C.extras.size(), " extra attributes make a point record of ", rec,
-                        " bytes (LAS allows 65535)");
+  if (rec > 65535)
+    fail(path, ": ", C.extras.size(), " extra attributes make a point record of ", rec, " bytes (LAS allows 65535)");
+  if (C.extras.size() * las_extra_bytes_descriptor_size > 65535)
+    fail(path, ": ", C.extras.size(), " extra attributes need a ", C.extras.size() * las_extra_bytes_descriptor_size,
+         "-byte extra-bytes VLR (LAS allows 65535, i.e. 341 attributes)");
   C.record_length = static_cast<std::uint16_t>(rec);
 
   // records to write
@@ -814,14 +816,14 @@ inline LasWriteConfig las_make_config(const std::string& path, const PointCloud&
 }
 
 /// A column of a chunk as contiguous T values for points [first, first+n):
-/// the column itself when its type is T, else converted (rounded, range-checked);
-/// missing: `fallback`. Values outside [lo, hi] throw naming the point.
+/// the column itself when its type is T, else converted (values must be integers);
+/// missing: `fallback`. Values outside [lo, hi] or not integral throw naming the point.
 template <class T>
 const T* las_field(const PointCloud& c, const char* name, std::size_t first, std::size_t n, std::vector<T>& tmp,
                    T fallback, double lo, double hi, const LasWriteConfig& C, std::size_t point_base) {
   const Attribute* a = c.attribute(name);
   auto bad = [&](std::size_t i, double v) {
-    fail(C.path, ": point ", point_base + i, ": ", name, " = ", v, " does not fit LAS point format ", C.format, " (",
+    fail(C.path, ": point ", point_base + i, ": ", name, " = ", v, " does not fit LAS point format ", C.format, " (integers ",
          lo, "..", hi, ")");
   };
   if (!a) {
@@ -837,8 +839,8 @@ const T* las_field(const PointCloud& c, const char* name, std::size_t first, std
   }
   tmp.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const double v = std::nearbyint(a->as_double(first + i));
-    if (!(v >= lo && v <= hi)) bad(i, a->as_double(first + i));
+    const double v = a->as_double(first + i);
+    if (!(v >= lo && v <= hi) || v != std::nearbyint(v)) bad(i, v);
     tmp[i] = static_cast<T>(v);
   }
   return tmp.data();
@@ -1033,6 +1035,7 @@ public:
     const auto h = detail::las_header_bytes(config_, stats_, offset_to_points_, 0);
     put(h.data(), h.size());
     for (const auto& r : config_.vlrs) {
+      SYLVA_ASSERT(r.data.size() <= 65535);
       unsigned char v[detail::las_vlr_header_size] = {};
       detail::store_fixed_string(v + 2, 16, r.user_id);
       detail::store_le<std::uint16_t>(v + 18, r.record_id);
