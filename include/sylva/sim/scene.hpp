@@ -174,11 +174,15 @@ public:
   /// First interception of the ray o + t·d, t in (0, t_max] (d must be a unit vector
   /// for t to be a range). Crown hits are classed canopy_surface or inner_crown by
   /// their depth under the canopy envelope. Cost: O(cells crossed × primitives per cell).
-  RayHit trace(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_max, const InterceptionKey& key) const {
+  /// @param ground_hint_t when >= 0: the ground hit of a nearly parallel ray from the same
+  ///        origin (sub-rays of one footprint): Newton's method starts there.
+  RayHit trace(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_max, const InterceptionKey& key,
+               double ground_hint_t = -1.0) const {
     RayHit best;
     double t_ground = 0.0;
     double t_limit = t_max;
-    const bool ground = terrain_.intersect(o, d, 0.0, t_max, t_ground);
+    const bool ground = ground_hint_t >= 0.0 ? terrain_.intersect_near(o, d, ground_hint_t, t_max, t_ground)
+                                             : terrain_.intersect(o, d, 0.0, t_max, t_ground);
     if (ground) t_limit = t_ground;
     double s0 = 0.0, s1 = t_limit;
     if (clip_slab(o, d, s0, s1)) {

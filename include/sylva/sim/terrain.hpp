@@ -63,7 +63,7 @@ public:
   /// @param control row-major control heights (ny rows of nx), m
   /// @throws sylva::Error on a bad size, spacing or non-finite value.
   Terrain(Eigen::Vector2d origin_m, double cell_m, int nx, int ny, std::vector<double> control)
-      : origin_(origin_m), cell_(cell_m), nx_(nx), ny_(ny), c_(std::move(control)) {
+      : origin_(origin_m), cell_(cell_m), inv_cell_(1.0 / cell_m), nx_(nx), ny_(ny), c_(std::move(control)) {
     if (!(cell_m > 0.0) || !std::isfinite(cell_m)) fail("Terrain: cell size must be > 0 m, got ", cell_m);
     if (nx < 2 || ny < 2) fail("Terrain: control grid must be at least 2 x 2, got ", nx, " x ", ny);
     if (c_.size() != static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny))
@@ -172,7 +172,16 @@ public:
     int i0, j0;
     weights(x, origin_.x(), nx_, wx, dx, i0);
     weights(y, origin_.y(), ny_, wy, dy, j0);
-    return {combine(dx, wy, i0, j0) / cell_, combine(wx, dy, i0, j0) / cell_};
+    return {combine(dx, wy, i0, j0) * inv_cell_, combine(wx, dy, i0, j0) * inv_cell_};
+  }
+  /// Height (m) and gradient at map (x, y) in one pass.
+  double height_gradient(double x, double y, Eigen::Vector2d& g) const {
+    double wx[4], wy[4], dx[4], dy[4];
+    int i0, j0;
+    weights(x, origin_.x(), nx_, wx, dx, i0);
+    weights(y, origin_.y(), ny_, wy, dy, j0);
+    g = Eigen::Vector2d(combine(dx, wy, i0, j0) * inv_cell_, combine(wx, dy, i0, j0) * inv_cell_);
+    return combine(wx, wy, i0, j0);
   }
   /// Upward unit normal at map (x, y).
   Eigen::Vector3d normal(double x, double y) const {
@@ -227,6 +236,30 @@ public:
     return false;
   }
 
+  /// Intersection near a known one: Newton's method from `t_guess` (the hit of a nearly
+  /// parallel ray from the same origin), falling back to `intersect` from
+  /// t_guess − 2 m when Newton does not settle within 4 steps of < 1 m each.
+  bool intersect_near(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_guess, double t_max,
+                      double& t_hit) const {
+    double t = t_guess;
+    for (int it = 0; it < 4; ++it) {
+      const Eigen::Vector3d p = o + t * d;
+      Eigen::Vector2d g;
+      const double f = p.z() - height_gradient(p.x(), p.y(), g);
+      const double df = d.z() - g.x() * d.x() - g.y() * d.y();
+      if (std::fabs(f) < 1e-7) {
+        if (t < 0.0 || t > t_max) break;
+        t_hit = t;
+        return true;
+      }
+      if (!(df < -1e-6)) break;  // not crossing downwards: fall back
+      const double step = -f / df;
+      if (std::fabs(step) > 1.0) break;
+      t += step;
+    }
+    return intersect(o, d, std::max(0.0, t_guess - 2.0), t_max, t_hit);
+  }
+
   /// Map position of control point (0, 0), m.
   const Eigen::Vector2d& origin() const { return origin_; }
   double cell_m() const { return cell_; }
@@ -253,17 +286,19 @@ private:
   // Cubic B-spline basis weights (and derivatives w.r.t. u) on one axis; i0 is the
   // index of the first of the 4 control points.
   void weights(double x, double x0, int n, double* w, double* dw, int& i0) const {
-    double s = (x - x0) / cell_;
+    double s = (x - x0) * inv_cell_;
     // clamp far outside to keep integer conversion defined (the surface is clamped anyway)
     s = std::clamp(s, -4.0, static_cast<double>(n) + 4.0);
-    const double fl = std::floor(s);
-    const double u = s - fl;
-    i0 = static_cast<int>(fl) - 1;
+    int fi = static_cast<int>(s);  // floor without a libm call
+    if (s < fi) --fi;
+    const double u = s - fi;
+    i0 = fi - 1;
+    constexpr double sixth = 1.0 / 6.0;
     const double u2 = u * u, u3 = u2 * u, m = 1.0 - u;
-    w[0] = m * m * m / 6.0;
-    w[1] = (3.0 * u3 - 6.0 * u2 + 4.0) / 6.0;
-    w[2] = (-3.0 * u3 + 3.0 * u2 + 3.0 * u + 1.0) / 6.0;
-    w[3] = u3 / 6.0;
+    w[0] = m * m * m * sixth;
+    w[1] = (3.0 * u3 - 6.0 * u2 + 4.0) * sixth;
+    w[2] = (-3.0 * u3 + 3.0 * u2 + 3.0 * u + 1.0) * sixth;
+    w[3] = u3 * sixth;
     if (dw) {
       dw[0] = -0.5 * m * m;
       dw[1] = 1.5 * u2 - 2.0 * u;
@@ -273,6 +308,11 @@ private:
   }
   double combine(const double* wx, const double* wy, int i0, int j0) const {
     double acc = 0.0;
+    if (i0 >= 0 && j0 >= 0 && i0 + 3 < nx_ && j0 + 3 < ny_) {  // interior: no clamping
+      const double* r = c_.data() + static_cast<std::size_t>(j0) * static_cast<std::size_t>(nx_) + static_cast<std::size_t>(i0);
+      for (int b = 0; b < 4; ++b, r += nx_) acc += wy[b] * (wx[0] * r[0] + wx[1] * r[1] + wx[2] * r[2] + wx[3] * r[3]);
+      return acc;
+    }
     for (int b = 0; b < 4; ++b) {
       double row = 0.0;
       for (int a = 0; a < 4; ++a) row += wx[a] * at(i0 + a, j0 + b);
@@ -287,7 +327,7 @@ private:
     for (int it = 0; it < 60; ++it) {
       const double c = (a * fb - b * fa) / (fb - fa);
       const double fc = f(c);
-      if (std::fabs(fc) < 1e-9 || std::fabs(b - a) < 1e-10) return c;
+      if (std::fabs(fc) < 1e-8 || std::fabs(b - a) < 1e-9) return c;
       if (fc > 0.0) {
         a = c;
         fa = fc;
@@ -304,7 +344,7 @@ private:
   }
 
   Eigen::Vector2d origin_;
-  double cell_;
+  double cell_, inv_cell_;
   int nx_, ny_;
   std::vector<double> c_;
   double zmin_ = 0.0, zmax_ = 0.0, lipschitz_ = 0.0;
