@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -89,7 +90,8 @@ inline PointCloud read(const std::string& path) {
 }
 
 /// @brief Writes a point cloud, format from the extension of `path` (the target
-///        need not exist): .las, .ply, .xyz/.txt/.pts (space-separated), .csv (comma).
+///        need not exist): .las, .ply, .xyz/.txt/.pts (space-separated), .csv (comma;
+///        text positions get enough decimals for metadata().scale, at least 3).
 /// @throws sylva::Error for .laz (not supported yet), an unknown extension, or a
 ///         cloud the format cannot hold.
 inline void write(const std::string& path, const PointCloud& cloud) {
@@ -105,6 +107,15 @@ inline void write(const std::string& path, const PointCloud& cloud) {
       return s;
     }();
     o.delimiter = lower.size() >= 4 && lower.compare(lower.size() - 4, 4, ".csv") == 0 ? ',' : ' ';
+    // Enough decimals for the cloud's quantisation (LAS scale 0.00025 m -> 5), at least mm.
+    for (int k = 0; k < 3; ++k) {
+      const double s = cloud.metadata().scale[k];
+      if (!(s > 0.0) || !std::isfinite(s)) continue;
+      int d = 0;
+      while (d < 9 && std::fabs(s * std::pow(10.0, d) - std::nearbyint(s * std::pow(10.0, d))) > 1e-6 * s * std::pow(10.0, d))
+        ++d;
+      o.precision = std::max(o.precision, d);
+    }
     return Xyz::write(path, cloud, o);
   }
   fail(path, ": unknown output format (expected extension .las, .ply, .xyz, .csv, .txt or .pts)");
