@@ -23,12 +23,21 @@
 #include <string>
 #include <vector>
 
+#include <time.h>
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
 using Pts = std::vector<Eigen::Vector3f>;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// CPU seconds of the whole process (all threads): shows contention on a shared machine.
+double cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 double terrain(double x, double y) {
   return 2.0 * std::sin(x / 17.0) * std::cos(y / 23.0) + 0.04 * x + 0.5 * std::sin((x + y) / 7.0);
@@ -140,10 +149,11 @@ int main(int argc, char** argv) {
   write_npy(npy, pts);
   std::printf("bench_knn: %zu points (procedural forest, 100 x 100 m) -> %s, k = %zu, leaf %zu, best of %d\n",
               pts.size(), npy.c_str(), k, leaf, repeat);
-  std::printf("%-8s %8s %10s %10s %10s\n", "library", "threads", "build_s", "query_s", "total_s");
+  std::printf("%-8s %8s %10s %10s %10s %10s\n", "library", "threads", "build_s", "query_s", "total_s", "cpu_s");
   for (unsigned th : threads) {
-    double best_b = 1e30, best_q = 1e30, best_t = 1e30, mean_kth = 0;
+    double best_b = 1e30, best_q = 1e30, best_t = 1e30, best_cpu = 0, mean_kth = 0;
     for (int r = 0; r < repeat; ++r) {
+      const double c0 = cpu_seconds();
       const auto t0 = Clock::now();
       sylva::spatial::KdTree<Pts> tree(pts, {leaf});
       const double tb = seconds_since(t0);
@@ -152,16 +162,18 @@ int main(int argc, char** argv) {
       const auto res = th <= 1 ? sylva::spatial::knn_all(sylva::exec::seq{}, tree, k, opt)
                                : sylva::spatial::knn_all(sylva::exec::par{th}, tree, k, opt);
       const double tq = seconds_since(t1);
+      const double cpu = cpu_seconds() - c0;
       if (tb + tq < best_t) {
         best_b = tb;
         best_q = tq;
         best_t = tb + tq;
+        best_cpu = cpu;
       }
       double s = 0;
       for (std::size_t i = 0; i < res.rows; ++i) s += res.sq_dist(i, res.k - 1);
       mean_kth = s / static_cast<double>(res.rows);
     }
-    std::printf("%-8s %8u %10.3f %10.3f %10.3f\n", "sylva", th, best_b, best_q, best_t);
+    std::printf("%-8s %8u %10.3f %10.3f %10.3f %10.3f\n", "sylva", th, best_b, best_q, best_t, best_cpu);
     std::printf("RESULT sylva %u %.4f %.4f %.4f %.9g\n", th, best_b, best_q, best_t, mean_kth);
   }
   return 0;

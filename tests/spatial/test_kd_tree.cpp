@@ -242,3 +242,11 @@ TEST_CASE("a moved tree still answers (the packed store does not move)") {
   spatial::KdTree<Pts> b(std::move(a));
   CHECK(b.knn(pts[7], 5).indices == before.indices);
 }
+
+TEST_CASE("admit_ties is the next float/double up (std::nextafter oracle)") {
+  for (float d : {0.0f, 1e-40f, 1e-30f, 0.5f, 1.0f, 3.25f, 1e30f, std::numeric_limits<float>::max(),
+                  std::numeric_limits<float>::infinity()})
+    CHECK(spatial::detail::admit_ties(d) == std::nextafter(d, std::numeric_limits<float>::infinity()));
+  for (double d : {0.0, 1e-310, 0.5, 7.0, 1e300, std::numeric_limits<double>::infinity()})
+    CHECK(spatial::detail::admit_ties(d) == std::nextafter(d, std::numeric_limits<double>::infinity()));
+}

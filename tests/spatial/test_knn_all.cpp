@@ -110,6 +110,17 @@ TEST_CASE("knn_all on a PointCloud does not depend on the cloud's origin") {
   CHECK(ra.sq_dists == rb.sq_dists);
 }
 
+TEST_CASE("knn_all over a row-major Eigen::Map view of PointCloud::positions() equals the cloud's") {
+  PointCloud c;
+  for (const auto& p : oracle::duplicate_heavy(3000, 30)) c.push_back_local(p);
+  const auto view = c.positions();  // Eigen::Map<const N x 3 row-major>, no copy
+  spatial::KdTree<std::decay_t<decltype(view)>> tv(view);
+  spatial::KdTree<PointCloud> tc(c);
+  const auto a = spatial::knn_all(exec::par{2}, tv, 9), b = spatial::knn_all(exec::par{2}, tc, 9);
+  CHECK(a.indices == b.indices);
+  CHECK(a.sq_dists == b.sq_dists);
+}
+
 TEST_CASE("knn_all edge cases: empty tree, k = 0, cancellation") {
   const Pts none;
   spatial::KdTree<Pts> empty(none);
@@ -131,13 +142,21 @@ TEST_CASE("knn_all edge cases: empty tree, k = 0, cancellation") {
   CHECK_THROWS_AS(spatial::knn_all(exec::par{2}, tree, 5, opt), Cancelled);
   CHECK(calls >= 1);
   double last = 0;
+  int seq_calls = 0;
   opt.progress = [&](double f) {
     CHECK(f >= last);
     last = f;
+    ++seq_calls;
     return true;
   };
   spatial::knn_all(exec::seq{}, tree, 5, opt);
   CHECK(last == 1.0);
+  CHECK(seq_calls >= 3);  // reported per block of queries, not only at the end
+  // cancelling under seq stops early too
+  int n_seq = 0;
+  opt.progress = [&](double) { return ++n_seq < 2; };
+  CHECK_THROWS_AS(spatial::knn_all(exec::seq{}, tree, 5, opt), Cancelled);
+  CHECK(n_seq == 2);
 }
 
 TEST_CASE("Morton codes interleave bits (bit-by-bit oracle) and the order is a permutation") {

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <type_traits>
 #include <utility>
@@ -64,7 +65,15 @@ using Engine = nanoflann::KDTreeSingleIndexAdaptor<PackedL2<Scalar>, PackedPoint
 /// tests admit exact ties, which the result sets then break by index).
 template <class Scalar>
 inline Scalar admit_ties(Scalar d) {
-  return std::nextafter(d, std::numeric_limits<Scalar>::infinity());
+  // d >= +0 is finite or +inf: the next representable value is the bit pattern + 1
+  // (max -> +inf; +inf stays). Same as std::nextafter(d, +inf), without the libm call.
+  using Bits = std::conditional_t<sizeof(Scalar) == 4, std::uint32_t, std::uint64_t>;
+  if (!(d >= Scalar(0)) || d == std::numeric_limits<Scalar>::infinity()) return d;
+  Bits b;
+  std::memcpy(&b, &d, sizeof b);
+  ++b;
+  std::memcpy(&d, &b, sizeof b);
+  return d;
 }
 
 /// k nearest by (squared distance, original index), lexicographically: a complete,
