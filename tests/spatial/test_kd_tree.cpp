@@ -250,3 +250,32 @@ TEST_CASE("admit_ties is the next float/double up (std::nextafter oracle)") {
   for (double d : {0.0, 1e-310, 0.5, 7.0, 1e300, std::numeric_limits<double>::infinity()})
     CHECK(spatial::detail::admit_ties(d) == std::nextafter(d, std::numeric_limits<double>::infinity()));
 }
+
+TEST_CASE("on arbitrary data the answer equals brute force under the documented float metric, exactly") {
+  // Oracle: packed coordinates float(p - anchor) and d = (dx*dx + dy*dy) + dz*dz in float,
+  // sorted by (d, index). Near-ties must come out exactly as this order says, which
+  // checks that branch pruning never drops a candidate to rounding.
+  const Pts pts = oracle::clustered(20000, 17);
+  spatial::KdTree<Pts> tree(pts);
+  const Eigen::Vector3d a = tree.anchor();
+  std::vector<std::array<float, 3>> packed(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    for (int d = 0; d < 3; ++d) packed[i][static_cast<std::size_t>(d)] = static_cast<float>(pts[i][d] - a[d]);
+  std::mt19937_64 rng(18);
+  std::uniform_int_distribution<std::size_t> pick(0, pts.size() - 1);
+  for (int t = 0; t < 300; ++t) {
+    const std::size_t qi = pick(rng);
+    const auto& q = packed[qi];
+    std::vector<std::pair<float, std::uint32_t>> bf(pts.size());
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const float dx = q[0] - packed[i][0], dy = q[1] - packed[i][1], dz = q[2] - packed[i][2];
+      bf[i] = {dx * dx + dy * dy + dz * dz, static_cast<std::uint32_t>(i)};
+    }
+    std::sort(bf.begin(), bf.end());
+    const auto nb = tree.knn(pts[qi], 30);
+    for (std::size_t j = 0; j < 30; ++j) {
+      CHECK(nb.indices[j] == bf[j].second);
+      CHECK(nb.sq_dists[j] == bf[j].first);
+    }
+  }
+}
