@@ -6,6 +6,7 @@
 #include "sylva/core/error.hpp"
 #include "sylva/io/detail/atomic_file.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
@@ -54,6 +55,38 @@ struct FeatureTable {
     const std::size_t c = column(name);
     std::vector<double> out(rows);
     for (std::size_t r = 0; r < rows; ++r) out[r] = (*this)(r, c);
+    return out;
+  }
+  /// A table without the named columns (names that are absent are ignored).
+  FeatureTable without(const std::vector<std::string>& drop) const {
+    std::vector<std::string> keep;
+    for (const auto& n : names)
+      if (std::find(drop.begin(), drop.end(), n) == drop.end()) keep.push_back(n);
+    return select(keep);
+  }
+  /// The rows at `indices`, in that order.
+  FeatureTable rows_at(const std::vector<std::size_t>& indices) const {
+    FeatureTable out;
+    out.names = names;
+    out.rows = indices.size();
+    out.values.reserve(indices.size() * names.size());
+    for (std::size_t r : indices) {
+      if (r >= rows) fail("FeatureTable::rows_at: row ", r, " out of range (", rows, " rows)");
+      out.values.insert(out.values.end(), row(r), row(r) + names.size());
+      out.valid.push_back(valid.empty() ? 1 : valid[r]);
+    }
+    return out;
+  }
+  /// Column `name` as integer class labels; throws when a value is not an integer.
+  std::vector<int> labels(const std::string& name) const {
+    const std::size_t c = column(name);
+    std::vector<int> out(rows);
+    for (std::size_t r = 0; r < rows; ++r) {
+      const double v = (*this)(r, c);
+      if (!(std::fabs(v) < 2147483647.0) || v != std::floor(v))
+        fail("FeatureTable: row ", r, " of label column '", name, "' is not an integer (", v, ")");
+      out[r] = static_cast<int>(v);
+    }
     return out;
   }
   /// A table with the named columns only, in that order (rows and validity kept).
