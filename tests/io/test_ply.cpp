@@ -196,6 +196,14 @@ TEST_CASE("PLY: hand-written ascii file reads with known values, types, comments
   CHECK(c.metadata().comments == std::vector<std::string>{"made by hand", "obj_info tile 7"});
   CHECK(c.metadata().source_format == "ply");
   CHECK(Ply::sniff(path));
+  // another element as the point set (PlyReadOptions::element)
+  const std::string pts = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\n"
+                          "element point 2\nproperty double x\nproperty double y\nproperty double z\nend_header\n"
+                          "9 9 9\n1 2 3\n4 5 6\n";
+  const PointCloud p = Ply::read_buffer(pts.data(), pts.size(), "points.ply", {"point"});
+  REQUIRE(p.size() == 2);
+  CHECK(p.world(1) == Eigen::Vector3d(4, 5, 6));
+  CHECK(Ply::read_buffer(pts.data(), pts.size(), "points.ply").world(0) == Eigen::Vector3d(9, 9, 9));
 }
 
 TEST_CASE("PLY: hand-written binary little- and big-endian files read with known values") {
