@@ -63,3 +63,17 @@ TEST_CASE("histogram: counts per bin, outside values, edges") {
   CHECK_THROWS_WITH(histogram(v, 0, 0, 1), doctest::Contains("bins"));
   CHECK_THROWS_WITH(histogram(v, 3, 1, 1), doctest::Contains("lo < hi"));
 }
+
+TEST_CASE("histogram_auto_if: equal values still get a bin of positive width") {
+  const std::vector<double> v = {0.05, 0.05, 0.05 + 1e-17, 7.0};
+  const Histogram h = histogram_auto_if(v, 10, [](std::size_t i) { return i < 3; });
+  CHECK(h.edges.front() < 0.05);
+  CHECK(h.edges.back() > 0.05);
+  std::size_t total = 0;
+  for (auto c : h.counts) total += c;
+  CHECK(total == 3);
+  const Histogram w = histogram_auto_if(v, 7, [](std::size_t) { return true; });
+  CHECK(w.edges.front() == 0.05);
+  CHECK(w.edges.back() == 7.0);
+  CHECK(w.counts.back() == 1);
+}

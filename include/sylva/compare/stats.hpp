@@ -159,8 +159,9 @@ inline Histogram histogram(const std::vector<double>& values, std::size_t bins, 
   return histogram_if(values, bins, lo, hi, [](std::size_t) { return true; });
 }
 
-/// @brief Histogram over the finite range [min, max] of the used values (a zero-width
-///        range is widened by ±0.5 so that one value still gets a bin).
+/// @brief Histogram over the finite range [min, max] of the used values. A range
+///        narrower than 1e-9 of its magnitude (all values equal, up to rounding) is
+///        widened to 1e-3·max(1, |centre|) around its centre so that the bins have a width.
 template <class Use>
 Histogram histogram_auto_if(const std::vector<double>& values, std::size_t bins, Use&& use) {
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
@@ -173,9 +174,11 @@ Histogram histogram_auto_if(const std::vector<double>& values, std::size_t bins,
     lo = 0.0;
     hi = 1.0;
   }
-  if (!(lo < hi)) {
-    lo -= 0.5;
-    hi += 0.5;
+  const double centre = 0.5 * (lo + hi);
+  if (!(hi - lo > 1e-9 * std::max({1.0, std::fabs(lo), std::fabs(hi)}))) {
+    const double w = 1e-3 * std::max(1.0, std::fabs(centre));
+    lo = centre - 0.5 * w;
+    hi = centre + 0.5 * w;
   }
   return histogram_if(values, bins, lo, hi, use);
 }
