@@ -6,7 +6,9 @@
 // Writes the cloud as float32 N x 3 .npy (FILE, default knn_forest.npy) so that the
 // Python peers (bench_knn_peers.py) time the very same points; the coordinates sylva
 // indexes are those float32 values. Prints a table and one machine-readable line per
-// run: `RESULT sylva <threads> <build_s> <query_s> <total_s> <mean_kth_sq_dist>`.
+// run: `RESULT sylva <threads> <build_s> <query_s> <total_s> <mean_kth_sq_dist> <cpu_s>`
+// (cpu_s: CPU seconds of all threads for build + query, which time-slicing on a busy
+// machine inflates far less than wall time).
 #include "sylva/spatial/knn_all.hpp"
 
 #include <Eigen/Core>
@@ -174,7 +176,7 @@ int main(int argc, char** argv) {
       mean_kth = s / static_cast<double>(res.rows);
     }
     std::printf("%-8s %8u %10.3f %10.3f %10.3f %10.3f\n", "sylva", th, best_b, best_q, best_t, best_cpu);
-    std::printf("RESULT sylva %u %.4f %.4f %.4f %.9g\n", th, best_b, best_q, best_t, mean_kth);
+    std::printf("RESULT sylva %u %.4f %.4f %.4f %.9g %.4f\n", th, best_b, best_q, best_t, mean_kth, best_cpu);
   }
   return 0;
 }

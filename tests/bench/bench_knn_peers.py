@@ -14,7 +14,9 @@ Peers (pip: small-gicp, pgeof, open3d, numpy):
               halves of the points (the GIL may serialise them: that is measured too)
 
 Each (peer, threads) runs in a fresh process, best of --repeat. Prints
-`RESULT <peer> <threads> <build_s> <query_s> <total_s> <mean_kth_sq_dist>` lines and,
+`RESULT <peer> <threads> <build_s> <query_s> <total_s> <mean_kth_sq_dist> <cpu_s>`
+lines (cpu_s: CPU seconds of all the process's threads, less inflated than wall time
+by other load on a shared machine) and,
 with --sylva (bench_knn's output), one side-by-side table. Build time is "-" where a
 peer does not separate it (pgeof).
 """
@@ -37,6 +39,7 @@ def worker(peer, threads, path, k, repeat):
     pts64 = pts.astype(np.float64)
     best = None
     for _ in range(repeat):
+        c0 = time.process_time()
         if peer == "small_gicp":
             import small_gicp
 
@@ -83,22 +86,24 @@ def worker(peer, threads, path, k, repeat):
             kth = total / n
         else:
             raise SystemExit(f"unknown peer {peer}")
+        cpu = time.process_time() - c0
         build = (t1 - t0) if t1 is not None else None
         query = (t2 - t1) if t1 is not None else None
-        row = (build, query, t2 - t0, kth)
+        row = (build, query, t2 - t0, kth, cpu)
         if best is None or row[2] < best[2]:
             best = row
-    b, q, t, kth = best
+    b, q, t, kth, cpu = best
     fmt = lambda v: "-" if v is None else f"{v:.4f}"
-    print(f"RESULT {peer} {threads} {fmt(b)} {fmt(q)} {t:.4f} {kth:.9g}", flush=True)
+    print(f"RESULT {peer} {threads} {fmt(b)} {fmt(q)} {t:.4f} {kth:.9g} {cpu:.4f}", flush=True)
 
 
 def parse_results(text):
     rows = []
     for line in text.splitlines():
         if line.startswith("RESULT "):
-            _, lib, th, b, q, t, kth = line.split()
-            rows.append((lib, int(th), b, q, float(t), float(kth)))
+            f = line.split()
+            cpu = float(f[7]) if len(f) > 7 else float("nan")
+            rows.append((f[1], int(f[2]), f[3], f[4], float(f[5]), float(f[6]), cpu))
     return rows
 
 
@@ -133,12 +138,12 @@ def main():
     ref = next((r for r in rows if r[0] == "sylva"), rows[0])
     print()
     print(f"kNN benchmark: build + k={a.k} for every point of {a.npy} (best of {a.repeat})")
-    print(f"{'library':<11} {'threads':>7} {'build_s':>9} {'query_s':>9} {'total_s':>9} {'vs sylva':>9} {'mean kth d2':>12}")
-    for lib, th, b, q, t, kth in sorted(rows, key=lambda r: (r[1], r[4])):
+    print(f"{'library':<11} {'threads':>7} {'build_s':>9} {'query_s':>9} {'total_s':>9} {'vs sylva':>9} {'cpu_s':>8} {'mean kth d2':>12}")
+    for lib, th, b, q, t, kth, cpu in sorted(rows, key=lambda r: (r[1], r[4])):
         sy = next((r for r in rows if r[0] == "sylva" and r[1] == th), None)
         rel = f"{t / sy[4]:.2f}x" if sy else "-"
         agree = "" if abs(kth - ref[5]) <= 1e-4 * abs(ref[5]) else "  (differs!)"
-        print(f"{lib:<11} {th:>7} {b:>9} {q:>9} {t:>9.3f} {rel:>9} {kth:>12.6g}{agree}")
+        print(f"{lib:<11} {th:>7} {b:>9} {q:>9} {t:>9.3f} {rel:>9} {cpu:>8.2f} {kth:>12.6g}{agree}")
 
 
 if __name__ == "__main__":
