@@ -1,0 +1,407 @@
+#pragma once
+/// @file tin_densify.hpp
+/// @brief filter::tin_densify — ground or canopy-surface filtering by progressive TIN
+///        densification (Axelsson 2000), untiled or tiled with a buffer.
+///
+/// Requires the `sylva::cgal` component: it uses CGAL's Delaunay_triangulation_2
+/// (package Triangulation_2, licensed GPL-3.0-or-later), so a program built with it
+/// is bound by the GPL; the rest of sylva stays BSD-3-Clause.
+///
+/// Reference: P. Axelsson (2000), "DEM generation from laser scanner data using
+/// adaptive TIN models", IAPRS XXXIII-B4, 110–117, sect. 2 (seed points from a grid
+/// coarser than the largest object; densification with the distance to the facet
+/// plane and the angles to its three vertices; mirror points for steep terrain).
+///
+/// Ground mode labels bare-earth points. Canopy mode runs the same algorithm on the
+/// cloud turned upside down (z → −z): it keeps the upper canopy surface and exposed
+/// ground and drops points inside crowns — the points a photogrammetric tie point can
+/// correspond to.
+
+#include "sylva/core/bbox.hpp"
+#include "sylva/core/error.hpp"
+#include "sylva/core/exec.hpp"
+#include "sylva/core/point_traits.hpp"
+#include "sylva/core/progress.hpp"
+#include "sylva/core/tiling.hpp"
+#include "sylva/filter/detail/tin_engine.hpp"
+
+#include <Eigen/Core>
+
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <mutex>
+#include <optional>
+#include <vector>
+
+namespace sylva::filter {
+
+/// Which surface the densification follows.
+enum class SurfaceMode {
+  ground,  ///< bare earth: the TIN grows from the lowest points upward
+  canopy   ///< canopy surface + exposed ground: the same on z → −z
+};
+
+/// Options of tin_densify. The defaults are the ground-mode set tuned on the ISPRS
+/// filter-test samples 11 and 12 (see TinDensifyOptions::ground()); use
+/// TinDensifyOptions::canopy() for the canopy surface.
+struct TinDensifyOptions {
+  SurfaceMode mode = SurfaceMode::ground;
+  /// Seed grid cell, m (> 0). Larger than the largest object (building, crown) so
+  /// that each cell's lowest point is ground; Axelsson: "larger than the largest
+  /// building". 15–30 m all work on ISPRS samp11/12; 20 m is the default.
+  double seed_cell_m = 20.0;
+  /// Maximum distance from the facet plane of a point above it, m (>= 0)
+  /// ("iteration distance"; TerraScan's default is 1.4 m). Lower keeps low objects
+  /// (cars, hedges) out; 0.9 m is the ISPRS-tuned value.
+  double max_distance_m = 0.9;
+  /// The same for a point below the facet plane, m (>= 0): there the TIN lies above
+  /// the terrain (hollows, a vertex on an object), so more is allowed.
+  double max_distance_below_m = 2.5;
+  /// Maximum angle between the facet and the lines from a point above it to the
+  /// facet's three vertices, degrees in (0, 90] ("iteration angle"; 22° ISPRS-tuned).
+  double max_angle_deg = 22.0;
+  /// The same for a point below the facet, degrees in (0, 90].
+  double max_angle_below_deg = 48.5;
+  /// Final labels: a point whose vertical offset from the final TIN is at most this
+  /// is on the surface whatever its angles, m (>= 0). Keeps ground points next to a
+  /// vertex (tiny horizontal distance, hence a large angle), e.g. in strip overlaps.
+  double surface_tolerance_m = 0.3;
+  /// Final labels: the distance limit above the facet plane, m; negative = the same
+  /// as max_distance_m. Canopy mode labels tighter than it densifies (the TIN follows
+  /// the crowns down to 1 m steps, but a kept point must lie in the top layer).
+  double label_distance_m = -1.0;
+  /// The same tolerance while densifying, m (>= 0); smaller than the final one so that
+  /// the TIN does not creep up low objects in small steps.
+  double iteration_tolerance_m = 0.1;
+  /// Candidate thinning cell, m (>= 0; 0 = every point is a candidate): only the
+  /// lowest point of each cell enters the TIN; the others are labelled by the same
+  /// test against the final TIN. Keeps the TIN at one vertex per cell: 0.5 m suits
+  /// dense ULS/ALS; it changes little for data sparser than one point per cell.
+  double thin_cell_m = 0.5;
+  /// Facets whose edges are all shorter than this are not densified further, m
+  /// (>= 0; 0 = off). TerraScan's "edge length".
+  double min_edge_m = 0.0;
+  /// Test the mirror image of a point (through the facet's nearest vertex, against
+  /// the facet on the other side, with the upper thresholds) when the point itself
+  /// fails but lies within max_distance_m of the plane: keeps ground on steep slopes
+  /// and at break lines (Axelsson 2000). Halves the ISPRS samp11 error.
+  bool mirror = true;
+  /// Low-outlier check on seeds, m (0 = off): a seed is discarded (and its cell's
+  /// next lowest point tried) when no other candidate within seed_outlier_radius_m
+  /// is less than this much higher.
+  double seed_outlier_m = 1.5;
+  /// Radius of that neighbourhood, m (> 0).
+  double seed_outlier_radius_m = 3.0;
+  /// Iteration limit (>= 0); the densification stops earlier when nothing is added.
+  int max_iterations = 100;
+  /// Tile core size, m (0 = one piece). Rounded up to a multiple of seed_cell_m.
+  double tile_size_m = 0.0;
+  /// Buffer on every side of a tile, m (>= 0): its points are used but not labelled.
+  /// Rounded up to a multiple of seed_cell_m so that every tile sees whole seed cells.
+  double tile_buffer_m = 10.0;
+  /// Anchor of the seed/thinning grids in the input's x/y coordinates; unset = the
+  /// minimum corner of the input's bounding box. Runs with equal anchors put their
+  /// grid lines at the same places (the tiled run uses the whole cloud's anchor).
+  std::optional<Eigen::Vector2d> grid_anchor;
+  /// Return the final TIN in TinDensifyResult::tin (untiled runs only).
+  bool keep_tin = false;
+  /// Progress callback (fraction in [0, 1]; return false to cancel → sylva::Cancelled).
+  ProgressFn progress;
+
+  /// The ground-mode defaults (one parameter set for ISPRS samp11 and samp12).
+  static TinDensifyOptions ground() { return TinDensifyOptions{}; }
+  /// The canopy-mode defaults of the forest use: angles 80°, distance 1 m while
+  /// densifying; kept points within 0.2 m of the final surface (perpendicular), a
+  /// 0.25 m candidate grid so that the TIN follows steep crown flanks, 10 m seeds.
+  /// Measured on the simulated 1 ha stands (50 pulses/m², see tests/filter): ~96–97 %
+  /// of the true top-surface points kept, ~29–32 % of the inner-crown points (Beer–
+  /// Lambert penetration puts a third of the *first* returns deeper than the 0.75 m
+  /// surface layer of the simulator's truth).
+  static TinDensifyOptions canopy() {
+    TinDensifyOptions o;
+    o.mode = SurfaceMode::canopy;
+    o.seed_cell_m = 10.0;
+    o.max_angle_deg = 80.0;
+    o.max_distance_m = 1.0;
+    o.max_angle_below_deg = 85.0;
+    o.max_distance_below_m = 2.0;
+    o.label_distance_m = 0.2;
+    o.surface_tolerance_m = 0.05;
+    o.iteration_tolerance_m = 0.1;
+    o.thin_cell_m = 0.25;
+    o.seed_outlier_m = 2.0;
+    return o;
+  }
+};
+
+/// The final TIN of an untiled run, in the input's coordinates (true z in both modes).
+struct TinSurface {
+  std::vector<Eigen::Vector3d> vertices;
+  /// Input index of each vertex; -1 for the virtual border vertices that enclose the
+  /// extent (their z is the z of the nearest seed).
+  std::vector<std::int64_t> vertex_point;
+  std::vector<std::array<std::uint32_t, 3>> triangles;  ///< counter-clockwise seen from +z
+};
+
+/// Result of tin_densify.
+struct TinDensifyResult {
+  /// Per input point (input order): 1 = on the surface (ground, or canopy surface /
+  /// exposed ground in canopy mode), 0 = not.
+  std::vector<std::uint8_t> surface;
+  std::size_t surface_count = 0;
+  std::size_t seed_count = 0;       ///< summed over tiles (buffer seeds counted per tile)
+  std::size_t candidate_count = 0;  ///< after thinning, summed over tiles
+  std::size_t vertex_count = 0;     ///< TIN vertices (untiled) or summed over tiles
+  int iterations = 0;               ///< rounds of densification (max over tiles)
+  std::vector<std::size_t> added_per_iteration;  ///< vertices added per round (untiled)
+  std::size_t tile_count = 1;
+  std::size_t empty_tiles = 0;
+  TinSurface tin;  ///< filled when options.keep_tin on an untiled run
+};
+
+namespace detail {
+
+inline TinParams make_tin_params(const TinDensifyOptions& o) {
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0.0) || !std::isfinite(v)) fail("tin_densify: ", name, " must be > 0, got ", v);
+  };
+  auto non_negative = [](double v, const char* name) {
+    if (!(v >= 0.0) || !std::isfinite(v)) fail("tin_densify: ", name, " must be >= 0, got ", v);
+  };
+  positive(o.seed_cell_m, "seed_cell_m");
+  non_negative(o.max_distance_m, "max_distance_m");
+  non_negative(o.max_distance_below_m, "max_distance_below_m");
+  if (!(o.max_angle_deg > 0.0 && o.max_angle_deg <= 90.0))
+    fail("tin_densify: max_angle_deg must be in (0, 90], got ", o.max_angle_deg);
+  if (!(o.max_angle_below_deg > 0.0 && o.max_angle_below_deg <= 90.0))
+    fail("tin_densify: max_angle_below_deg must be in (0, 90], got ", o.max_angle_below_deg);
+  non_negative(o.surface_tolerance_m, "surface_tolerance_m");
+  non_negative(o.iteration_tolerance_m, "iteration_tolerance_m");
+  if (std::isnan(o.label_distance_m)) fail("tin_densify: label_distance_m is NaN");
+  non_negative(o.thin_cell_m, "thin_cell_m");
+  non_negative(o.min_edge_m, "min_edge_m");
+  non_negative(o.seed_outlier_m, "seed_outlier_m");
+  positive(o.seed_outlier_radius_m, "seed_outlier_radius_m");
+  if (o.max_iterations < 0) fail("tin_densify: max_iterations must be >= 0, got ", o.max_iterations);
+  non_negative(o.tile_size_m, "tile_size_m");
+  non_negative(o.tile_buffer_m, "tile_buffer_m");
+  if (o.grid_anchor && !o.grid_anchor->allFinite()) fail("tin_densify: grid_anchor is not finite");
+  TinParams p;
+  p.seed_cell_m = o.seed_cell_m;
+  p.thin_cell_m = o.thin_cell_m;
+  constexpr double deg = 3.14159265358979323846 / 180.0;
+  p.max_distance_m = o.max_distance_m;
+  p.max_distance_below_m = o.max_distance_below_m;
+  p.sin_max_angle = std::sin(o.max_angle_deg * deg);
+  p.sin_max_angle_below = std::sin(o.max_angle_below_deg * deg);
+  p.surface_tolerance_m = o.surface_tolerance_m;
+  p.iteration_tolerance_m = o.iteration_tolerance_m;
+  p.label_distance_m = o.label_distance_m < 0.0 ? o.max_distance_m : o.label_distance_m;
+  p.min_edge_m = o.min_edge_m;
+  p.mirror = o.mirror;
+  p.seed_outlier_m = o.seed_outlier_m;
+  p.seed_outlier_radius_m = o.seed_outlier_radius_m;
+  p.max_iterations = o.max_iterations;
+  return p;
+}
+
+/// Reads every point once: throws for non-finite coordinates and for inputs whose
+/// x/y are all collinear (which includes identical points and a single point).
+template <class Range>
+std::vector<Eigen::Vector3d> checked_points(const Range& points, const char* who) {
+  const std::size_t n = point_count(points);
+  if (n >= std::numeric_limits<std::uint32_t>::max())
+    fail(who, ": ", n, " points; at most ", std::numeric_limits<std::uint32_t>::max() - 1,
+         " per call (use tiles through the streaming driver)");
+  std::vector<Eigen::Vector3d> p(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    p[i] = get_point(points, i);
+    if (!p[i].allFinite())
+      fail(who, ": point ", i, " has a non-finite coordinate (", p[i].x(), ", ", p[i].y(), ", ", p[i].z(), ")");
+  }
+  if (n == 0) return p;
+  // exact collinearity test in x/y
+  std::size_t b = n;
+  for (std::size_t i = 1; i < n; ++i)
+    if (p[i].x() != p[0].x() || p[i].y() != p[0].y()) {
+      b = i;
+      break;
+    }
+  bool collinear = true;
+  if (b < n) {
+    const TinPoint P(p[0].x(), p[0].y()), Q(p[b].x(), p[b].y());
+    for (std::size_t i = b + 1; i < n && collinear; ++i)
+      if (CGAL::orientation(P, Q, TinPoint(p[i].x(), p[i].y())) != CGAL::COLLINEAR) collinear = false;
+  }
+  if (collinear)
+    fail(who, ": the ", n, " point", n == 1 ? " is" : "s are", b == n ? (n == 1 ? " alone" : " all at one x/y position")
+                                                                      : " all on one line in x/y",
+         "; a TIN needs three points not on one line");
+  return p;
+}
+
+inline TinWork make_work(const std::vector<Eigen::Vector3d>& p, const std::vector<std::uint32_t>* subset,
+                         const Eigen::Vector2d& anchor, bool canopy) {
+  TinWork w;
+  const std::size_t m = subset ? subset->size() : p.size();
+  w.x.resize(m);
+  w.y.resize(m);
+  w.z.resize(m);
+  w.key.resize(m);
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::size_t i = subset ? (*subset)[k] : k;
+    w.x[k] = p[i].x() - anchor.x();
+    w.y[k] = p[i].y() - anchor.y();
+    w.z[k] = canopy ? -p[i].z() : p[i].z();
+    w.key[k] = i;
+  }
+  return w;
+}
+
+}  // namespace detail
+
+/// @brief Labels the points on the ground (or canopy) surface by progressive TIN
+///        densification (Axelsson 2000).
+/// @param policy  exec::seq or exec::par: parallel over candidate blocks (untiled) or
+///        over tiles (tiled). Labels are identical for any thread count.
+/// @param points  any point range (x, y, z in m; z up).
+/// @param options thresholds (see TinDensifyOptions; TinDensifyOptions::canopy() for
+///        the canopy surface).
+/// @return per-point labels and statistics. An empty input gives an empty result.
+/// @throws sylva::Error for a non-finite coordinate (naming the point), for inputs
+///        whose x/y are all collinear or identical (a single point included), and for
+///        out-of-range options; sylva::Cancelled when the progress callback says stop.
+///
+/// Tiled runs (tile_size_m > 0) process each tile with its buffer independently and
+/// label only its core points; with the buffer rounded to whole seed cells the labels
+/// agree with the untiled run except near facets that reach beyond the buffer
+/// (measured agreement on simulated forest and ISPRS data: see the tests). A tile
+/// with no points is skipped (counted in empty_tiles).
+///
+/// Complexity: O(n) bucketing + O(c log c) expected for the TIN of c candidates over
+/// a few rounds + O(n) point location (hinted walks) for the final labels.
+/// Memory: ~60 bytes per point plus ~200 bytes per candidate (untiled).
+/// Thread-safety: reentrant; concurrent calls on different data are safe.
+template <class Policy, class Range, std::enable_if_t<exec::is_policy_v<Policy>, int> = 0>
+TinDensifyResult tin_densify(const Policy& policy, const Range& points, const TinDensifyOptions& options = {}) {
+  const detail::TinParams params = detail::make_tin_params(options);
+  const std::vector<Eigen::Vector3d> p = detail::checked_points(points, "tin_densify");
+  TinDensifyResult res;
+  const std::size_t n = p.size();
+  res.surface.assign(n, 0);
+  if (n == 0) {
+    res.tile_count = 0;
+    return res;
+  }
+  const bool canopy = options.mode == SurfaceMode::canopy;
+  Box2d box;
+  for (const auto& q : p) box.extend(Eigen::Vector2d(q.x(), q.y()));
+  const Eigen::Vector2d anchor = options.grid_anchor ? *options.grid_anchor : box.min;
+
+  if (!(options.tile_size_m > 0.0)) {
+    const detail::TinWork w = detail::make_work(p, nullptr, anchor, canopy);
+    detail::TinEngine engine(w, params);
+    detail::TinEngineResult r = engine.run(policy, options.progress, options.keep_tin);
+    res.surface = std::move(r.accepted);
+    res.seed_count = r.seeds;
+    res.candidate_count = r.candidates;
+    res.vertex_count = r.vertices;
+    res.iterations = r.iterations;
+    res.added_per_iteration = r.added_per_iteration;
+    if (options.keep_tin) {
+      res.tin.vertices.reserve(r.tin_vertices.size());
+      for (const auto& v : r.tin_vertices)
+        res.tin.vertices.emplace_back(v.x() + anchor.x(), v.y() + anchor.y(), canopy ? -v.z() : v.z());
+      res.tin.vertex_point = std::move(r.tin_vertex_point);
+      res.tin.triangles = std::move(r.tin_triangles);
+    }
+  } else {
+    // ---------------------------------------------------------------- tiled
+    const double s = options.seed_cell_m;
+    const double tile = std::ceil(options.tile_size_m / s - 1e-9) * s;
+    const double buffer = std::ceil(options.tile_buffer_m / s - 1e-9) * s;
+    // tile corners on the seed grid lines (anchored at `anchor`)
+    Eigen::Vector2d origin;
+    for (int k = 0; k < 2; ++k) origin[k] = anchor[k] + std::floor((box.min[k] - anchor[k]) / s) * s;
+    const TileGrid grid(Box2d(origin, box.max.cwiseMax(origin)), tile, buffer);
+    const std::size_t cols = grid.columns(), rows = grid.rows();
+    // each point goes to its core tile and to every tile whose buffered box holds it
+    std::vector<std::vector<std::uint32_t>> members(grid.size());
+    auto range = [&](double u, std::size_t count, std::size_t& lo, std::size_t& hi) {
+      const double a = std::ceil((u - buffer) / tile - 1.0), b = std::floor((u + buffer) / tile);
+      lo = static_cast<std::size_t>(std::min(static_cast<double>(count - 1), std::max(0.0, a)));
+      hi = static_cast<std::size_t>(std::min(static_cast<double>(count - 1), std::max(0.0, b)));
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+      std::size_t i0, i1, j0, j1;
+      range(p[i].x() - origin.x(), cols, i0, i1);
+      range(p[i].y() - origin.y(), rows, j0, j1);
+      const std::size_t core = grid.tile_of(p[i].x(), p[i].y());
+      bool core_added = false;
+      for (std::size_t j = j0; j <= j1; ++j)
+        for (std::size_t k = i0; k <= i1; ++k) {
+          const std::size_t t = j * cols + k;
+          if (t == core || grid.in_buffered(grid.tile(t), p[i].x(), p[i].y())) {
+            members[t].push_back(static_cast<std::uint32_t>(i));
+            core_added = core_added || t == core;
+          }
+        }
+      if (!core_added) members[core].push_back(static_cast<std::uint32_t>(i));
+    }
+    res.tile_count = grid.size();
+    std::mutex mutex;
+    std::atomic<std::size_t> finished{0};
+    std::atomic<bool> cancel{false};
+    exec::parallel_for(
+        policy, grid.size(),
+        [&](std::size_t t0, std::size_t t1) {
+          for (std::size_t t = t0; t < t1; ++t) {
+            if (cancel.load()) return;
+            const std::vector<std::uint32_t>& sub = members[t];
+            bool any_core = false;
+            for (std::uint32_t i : sub)
+              if (grid.tile_of(p[i].x(), p[i].y()) == t) {
+                any_core = true;
+                break;
+              }
+            if (!any_core) {
+              std::lock_guard<std::mutex> lock(mutex);
+              ++res.empty_tiles;
+              continue;
+            }
+            const detail::TinWork w = detail::make_work(p, &sub, anchor, canopy);
+            detail::TinEngine engine(w, params);
+            const detail::TinEngineResult r = engine.run(exec::seq{}, ProgressFn{}, false);
+            for (std::size_t k = 0; k < sub.size(); ++k)
+              if (grid.tile_of(p[sub[k]].x(), p[sub[k]].y()) == t) res.surface[sub[k]] = r.accepted[k];
+            {
+              std::lock_guard<std::mutex> lock(mutex);
+              res.seed_count += r.seeds;
+              res.candidate_count += r.candidates;
+              res.vertex_count += r.vertices;
+              res.iterations = std::max(res.iterations, r.iterations);
+            }
+            const std::size_t done = ++finished;
+            if (options.progress) {
+              std::lock_guard<std::mutex> lock(mutex);
+              if (!options.progress(static_cast<double>(done) / grid.size())) cancel = true;
+            }
+          }
+        },
+        1);
+    if (cancel.load()) throw Cancelled();
+  }
+  for (auto v : res.surface) res.surface_count += v;
+  return res;
+}
+
+/// tin_densify with exec::seq.
+template <class Range, std::enable_if_t<!exec::is_policy_v<Range>, int> = 0>
+TinDensifyResult tin_densify(const Range& points, const TinDensifyOptions& options = {}) {
+  return tin_densify(exec::seq{}, points, options);
+}
+
+}  // namespace sylva::filter
