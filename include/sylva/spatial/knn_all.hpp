@@ -68,17 +68,25 @@ KnnResult<Scalar> knn_rows(const Policy& policy, const KdTree<Range, Scalar>& tr
   exec::parallel_for(
       policy, rows,
       [&](std::size_t b, std::size_t e) {
-        std::vector<Scalar> scratch(options.distances ? 0 : k);
+        // Answers go to a block-local buffer first and are then copied to their rows in
+        // one tight loop: rows are scattered (visit order is spatial, rows are input
+        // order), and scattered stores inside the search stall it (~20 % at k = 20).
+        std::vector<std::uint32_t> bidx(knn_grain * k);
+        std::vector<Scalar> bd2(knn_grain * k);
         for (std::size_t b0 = b; b0 < e; b0 += knn_grain) {  // sub-blocks: progress also under seq
           const std::size_t e0 = std::min(e, b0 + knn_grain);
           for (std::size_t t = b0; t < e0; ++t) {
             const std::size_t j = visit ? visit[t] : t;  // position in the query array
-            const std::size_t row = row_of ? row_of[j] : j;
-            std::uint32_t* idx = out.indices.data() + row * k;
-            Scalar* d2 = options.distances ? out.sq_dists.data() + row * k : scratch.data();
-            const std::size_t got = tree.knn_packed(
-                qxyz + 3 * j, k, idx, d2, self && options.exclude_self ? static_cast<std::uint32_t>(j) : no_index);
+            const std::size_t got =
+                tree.knn_packed(qxyz + 3 * j, k, bidx.data() + (t - b0) * k, bd2.data() + (t - b0) * k,
+                                self && options.exclude_self ? static_cast<std::uint32_t>(j) : no_index);
             SYLVA_ASSERT(got == k);
+          }
+          for (std::size_t t = b0; t < e0; ++t) {
+            const std::size_t j = visit ? visit[t] : t;
+            const std::size_t row = row_of ? row_of[j] : j;
+            std::copy_n(bidx.data() + (t - b0) * k, k, out.indices.data() + row * k);
+            if (options.distances) std::copy_n(bd2.data() + (t - b0) * k, k, out.sq_dists.data() + row * k);
           }
           progress.step(e0 - b0);
         }
