@@ -178,3 +178,14 @@ TEST_CASE("Morton codes interleave bits (bit-by-bit oracle) and the order is a p
   std::sort(perm.begin(), perm.end());
   for (std::uint32_t i = 0; i < 1000; ++i) CHECK(perm[i] == i);
 }
+
+TEST_CASE("knn_all with k close to n (every pair) equals per-point knn") {
+  const Pts pts = oracle::duplicate_heavy(700, 35);
+  spatial::KdTree<Pts> tree(pts);
+  const auto t = spatial::knn_all(exec::par{2}, tree, 700);
+  REQUIRE(t.k == 700);
+  for (std::size_t i = 0; i < pts.size(); i += 37) {
+    const auto bf = oracle::sorted_by_distance(pts, pts[i]);
+    for (std::size_t j = 0; j < 700; ++j) REQUIRE(t.index(i, j) == bf[j].second);
+  }
+}

@@ -70,11 +70,13 @@ KnnResult<Scalar> knn_rows(const Policy& policy, const KdTree<Range, Scalar>& tr
       [&](std::size_t b, std::size_t e) {
         // Answers go to a block-local buffer first and are then copied to their rows in
         // one tight loop: rows are scattered (visit order is spatial, rows are input
-        // order), and scattered stores inside the search stall it (~20 % at k = 20).
-        std::vector<std::uint32_t> bidx(knn_grain * k);
-        std::vector<Scalar> bd2(knn_grain * k);
-        for (std::size_t b0 = b; b0 < e; b0 += knn_grain) {  // sub-blocks: progress also under seq
-          const std::size_t e0 = std::min(e, b0 + knn_grain);
+        // order), and scattered stores inside the search stall it (~12 % at k = 20).
+        // Sub-blocks of at most 2^18 entries bound the buffer for large k.
+        const std::size_t chunk = std::max<std::size_t>(1, std::min(knn_grain, (std::size_t{1} << 18) / k));
+        std::vector<std::uint32_t> bidx(chunk * k);
+        std::vector<Scalar> bd2(chunk * k);
+        for (std::size_t b0 = b; b0 < e; b0 += chunk) {  // sub-blocks: progress also under seq
+          const std::size_t e0 = std::min(e, b0 + chunk);
           for (std::size_t t = b0; t < e0; ++t) {
             const std::size_t j = visit ? visit[t] : t;  // position in the query array
             const std::size_t got =
