@@ -411,9 +411,10 @@ T* las_column(PointCloud& c, const char* name, std::size_t first) {
 }
 
 /// Decodes n records from `buf` into points first .. first+n-1 of `c` (which has
-/// the columns of las_setup_cloud). One pass over the records, memcpy loads.
-inline void las_decode(const LasFileLayout& L, const unsigned char* buf, std::size_t n, PointCloud& c,
-                       std::size_t first) {
+/// the columns of las_setup_cloud): one loop per field group, memcpy loads. Called
+/// on cache-sized blocks (see las_decode).
+inline void las_decode_block(const LasFileLayout& L, const unsigned char* buf, std::size_t n, PointCloud& c,
+                             std::size_t first) {
   const LasHeader& H = L.header;
   const std::size_t rec = H.record_length;
   const int fmt = H.point_format;
@@ -517,8 +518,27 @@ inline void las_decode(const LasFileLayout& L, const unsigned char* buf, std::si
   }
 }
 
-/// Records per internal read block of Las::read (about 2-4 MB of records).
-inline constexpr std::size_t las_block_points = 1u << 16;
+/// Bytes per read(2) of point records: large enough to amortise the system call,
+/// small enough that the records are still in the CPU cache when they are decoded
+/// (the field loops make several passes over them).
+inline constexpr std::size_t las_read_bytes = 256u * 1024u;
+
+/// Reads records [first_record, first_record + n) of the file and decodes them into
+/// points first_point.. of `c`, in cache-sized reads.
+inline void las_read_records(ByteSource& src, const LasFileLayout& L, std::uint64_t first_record, std::size_t n,
+                             PointCloud& c, std::size_t first_point, std::vector<unsigned char>& buf) {
+  const std::size_t rec = L.header.record_length;
+  const std::size_t step = std::max<std::size_t>(1, las_read_bytes / rec);
+  buf.resize(std::min(n, step) * rec);
+  for (std::size_t done = 0; done < n; done += step) {
+    const std::size_t m = std::min(step, n - done);
+    src.read_at(L.header.offset_to_points + (first_record + done) * rec, buf.data(), m * rec);
+    las_decode_block(L, buf.data(), m, c, first_point + done);
+  }
+}
+
+/// Points per encode block of the writer.
+inline constexpr std::size_t las_block_points = 8192;
 
 inline PointCloud las_read_all(ByteSource& src, const LasReadOptions& opts) {
   const LasFileLayout L = las_open(src, opts);
@@ -527,12 +547,7 @@ inline PointCloud las_read_all(ByteSource& src, const LasReadOptions& opts) {
   PointCloud c;
   las_setup_cloud(L, c, static_cast<std::size_t>(n));
   std::vector<unsigned char> buf;
-  for (std::uint64_t first = 0; first < n; first += las_block_points) {
-    const std::size_t m = static_cast<std::size_t>(std::min<std::uint64_t>(las_block_points, n - first));
-    buf.resize(m * L.header.record_length);
-    src.read_at(L.header.offset_to_points + first * L.header.record_length, buf.data(), buf.size());
-    las_decode(L, buf.data(), m, c, static_cast<std::size_t>(first));
-  }
+  las_read_records(src, L, 0, static_cast<std::size_t>(n), c, 0, buf);
   return c;
 }
 
@@ -561,7 +576,7 @@ public:
 
   /// Fills `chunk` (resized) with the next min(max_points, remaining) points.
   /// @return false (and an empty chunk) when no point was left.
-  /// Complexity O(points read); one read(2) per call.
+  /// Complexity O(points read); one read(2) per 256 KB of records.
   bool read(PointCloud& chunk, std::size_t max_points) {
     if (max_points == 0) fail(layout_.name, ": LasReader::read needs max_points > 0");
     const std::uint64_t left = layout_.header.point_count - position_;
@@ -571,10 +586,7 @@ public:
     chunk.resize(n);
     chunk.set_origin(layout_.origin);
     if (n == 0) return false;
-    const std::size_t rec = layout_.header.record_length;
-    buffer_.resize(n * rec);
-    src_->read_at(layout_.header.offset_to_points + position_ * rec, buffer_.data(), buffer_.size());
-    detail::las_decode(layout_, buffer_.data(), n, chunk, 0);
+    detail::las_read_records(*src_, layout_, position_, n, chunk, 0, buffer_);
     position_ += n;
     return true;
   }
@@ -610,30 +622,37 @@ struct LasWriteConfig {
   std::string system_identifier;
 };
 
+/// Largest value of a column as double (-inf when empty or missing).
+inline double las_column_max(const Attribute* a) {
+  if (!a) return -std::numeric_limits<double>::infinity();
+  return std::visit(
+      [](const auto& v) {
+        using T = typename std::decay_t<decltype(v)>::value_type;
+        if (v.empty()) return -std::numeric_limits<double>::infinity();
+        T m = v[0];
+        for (const T x : v) m = x > m ? x : m;
+        return static_cast<double>(m);
+      },
+      a->storage());
+}
+
 /// Whether some value of the cloud needs point formats 6-8.
 inline bool las_values_need_extended(const PointCloud& c) {
-  auto exceeds = [&](const char* name, double limit) {
-    const Attribute* a = c.attribute(name);
-    if (!a) return false;
-    return std::visit(
-        [limit](const auto& v) {
-          for (const auto x : v)
-            if (static_cast<double>(x) > limit) return true;
-          return false;
-        },
-        a->storage());
-  };
-  if (exceeds(attr::classification, 31) || exceeds(attr::return_number, 7) || exceeds(attr::number_of_returns, 7) ||
-      exceeds(attr::classification_flags, 7))
+  if (las_column_max(c.attribute(attr::classification)) > 31 || las_column_max(c.attribute(attr::return_number)) > 7 ||
+      las_column_max(c.attribute(attr::number_of_returns)) > 7 ||
+      las_column_max(c.attribute(attr::classification_flags)) > 7)
     return true;
+  // a scan angle that is not an integer rank in -128..127
   if (const Attribute* a = c.attribute(attr::scan_angle))
     return std::visit(
         [](const auto& v) {
+          bool bad = false;
           for (const auto x : v) {
             const double d = static_cast<double>(x);
-            if (d != std::nearbyint(d) || d < -128 || d > 127) return true;
+            const bool in = d >= -128.0 && d <= 127.0;
+            bad |= !in || static_cast<double>(static_cast<int>(in ? d : 0.0)) != d;
           }
-          return false;
+          return bad;
         },
         a->storage());
   return false;
@@ -656,17 +675,23 @@ inline int las_choose_format(const PointCloud& c, const LasWriteOptions& o, cons
 
 /// Range of local coordinates of the cloud (empty: both zero); throws on NaN/inf.
 inline void las_local_bounds(const PointCloud& c, Eigen::Vector3d& lo, Eigen::Vector3d& hi, const std::string& path) {
-  lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-  hi = -lo;
   const double* p = c.data();
-  for (std::size_t i = 0; i < c.size(); ++i)
+  const std::size_t n = c.size();
+  double l[3] = {0, 0, 0}, h[3] = {0, 0, 0}, sum = 0.0;
+  if (n > 0)
+    for (int k = 0; k < 3; ++k) l[k] = h[k] = p[k];
+  for (std::size_t i = 0; i < n; ++i)
     for (int k = 0; k < 3; ++k) {
       const double v = p[3 * i + static_cast<std::size_t>(k)];
-      if (!std::isfinite(v)) fail(path, ": point ", i, " has a non-finite coordinate (", "xyz"[k], " = ", v, ")");
-      lo[k] = std::min(lo[k], v);
-      hi[k] = std::max(hi[k], v);
+      l[k] = v < l[k] ? v : l[k];
+      h[k] = v > h[k] ? v : h[k];
+      sum += v * 0.0;  // NaN or inf anywhere makes this NaN
     }
-  if (c.empty()) lo = hi = Eigen::Vector3d::Zero();
+  if (!(sum == 0.0))
+    for (std::size_t i = 0; i < 3 * n; ++i)
+      if (!std::isfinite(p[i])) fail(path, ": point ", i / 3, " has a non-finite coordinate (", "xyz"[i % 3], " = ", p[i], ")");
+  lo = Eigen::Vector3d(l[0], l[1], l[2]);
+  hi = Eigen::Vector3d(h[0], h[1], h[2]);
 }
 
 inline bool las_fits(const Eigen::Vector3d& lo_world_minus_offset, const Eigen::Vector3d& hi_world_minus_offset,
@@ -832,9 +857,17 @@ const T* las_field(const PointCloud& c, const char* name, std::size_t first, std
   }
   if (const auto* v = a->as<T>()) {
     const T* p = v->data() + first;
-    if (static_cast<double>(std::numeric_limits<T>::max()) > hi || static_cast<double>(std::numeric_limits<T>::lowest()) < lo)
-      for (std::size_t i = 0; i < n; ++i)
-        if (static_cast<double>(p[i]) > hi || static_cast<double>(p[i]) < lo) bad(i, static_cast<double>(p[i]));
+    if (n > 0 && (static_cast<double>(std::numeric_limits<T>::max()) > hi ||
+                  static_cast<double>(std::numeric_limits<T>::lowest()) < lo)) {
+      T mn = p[0], mx = p[0];
+      for (std::size_t i = 0; i < n; ++i) {
+        mn = p[i] < mn ? p[i] : mn;
+        mx = p[i] > mx ? p[i] : mx;
+      }
+      if (static_cast<double>(mx) > hi || static_cast<double>(mn) < lo)
+        for (std::size_t i = 0; i < n; ++i)
+          if (static_cast<double>(p[i]) > hi || static_cast<double>(p[i]) < lo) bad(i, static_cast<double>(p[i]));
+    }
     return p;
   }
   tmp.resize(n);
@@ -866,11 +899,14 @@ inline void las_encode(const LasWriteConfig& C, const PointCloud& c, std::size_t
   for (std::size_t i = 0; i < n; ++i) {
     unsigned char* r = buf + i * rec;
     for (int k = 0; k < 3; ++k) {
-      const double v = std::nearbyint((xyz[3 * i + static_cast<std::size_t>(k)] + d[k]) / C.scale[k]);
-      if (!(v >= -2147483648.0 && v <= 2147483647.0))
+      const double q = (xyz[3 * i + static_cast<std::size_t>(k)] + d[k]) / C.scale[k];
+      // round half away from zero (inline; ties are measure-zero for real data)
+      const double v = static_cast<double>(static_cast<std::int64_t>(
+          (q >= -2147483648.5 && q < 2147483647.5) ? (q >= 0 ? q + 0.5 : q - 0.5) : 0.0));
+      if (!(q >= -2147483648.5 && q < 2147483647.5))
         fail(C.path, ": point ", point_base + i, ": ", "xyz"[k], " = ",
              c.origin()[k] + xyz[3 * i + static_cast<std::size_t>(k)],
-             std::isfinite(v) ? " m does not fit the LAS 32-bit integer grid (scale " : " m is not finite (scale ",
+             std::isfinite(q) ? " m does not fit the LAS 32-bit integer grid (scale " : " m is not finite (scale ",
              C.scale[k], ", offset ", C.offset[k], ")");
       const auto X = static_cast<std::int32_t>(v);
       st.lo[static_cast<std::size_t>(k)] = std::min(st.lo[static_cast<std::size_t>(k)], X);
@@ -902,11 +938,11 @@ inline void las_encode(const LasWriteConfig& C, const PointCloud& c, std::size_t
     const double step = ext ? 0.006 : 1.0, lim_lo = ext ? -32768 : -128, lim_hi = ext ? 32767 : 127;
     for (std::size_t i = 0; i < n; ++i) {
       const double deg = a->as_double(first + i);
-      const double v = std::nearbyint(deg / step);
-      if (!(v >= lim_lo && v <= lim_hi))
+      const double q = deg / step;
+      if (!(q >= lim_lo - 0.5 && q < lim_hi + 0.5))
         fail(C.path, ": point ", point_base + i, ": scan_angle = ", deg, " degrees does not fit LAS point format ",
              C.format);
-      angle[i] = static_cast<std::int16_t>(v);
+      angle[i] = static_cast<std::int16_t>(static_cast<int>(q >= 0 ? q + 0.5 : q - 0.5));
     }
   }
   for (std::size_t i = 0; i < n; ++i) {
@@ -1121,7 +1157,7 @@ private:
 /// Thread-safety: all functions are reentrant (no shared state).
 struct Las {
   /// Reads every point of a LAS file. Complexity O(points); one read(2) per
-  /// 65536 records. @throws sylva::Error (message names the file) on bad input.
+  /// 256 KB of records. @throws sylva::Error (message names the file) on bad input.
   static PointCloud read(const std::string& path, const LasReadOptions& opts = {}) {
     detail::FileSource src(path);
     return detail::las_read_all(src, opts);
