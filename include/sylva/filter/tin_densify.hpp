@@ -208,6 +208,78 @@ inline TinParams make_tin_params(const TinDensifyOptions& o) {
   return p;
 }
 
+/// Tiles of a tiled run: a TileGrid whose corners lie on the seed grid lines
+/// (anchored at `anchor`), with tile size and buffer rounded up to whole seed cells.
+struct TilePlan {
+  TileGrid grid;
+  Eigen::Vector2d origin;
+  double tile = 0.0, buffer = 0.0;
+
+  /// Calls f(tile index) for the core tile of (x, y) and every tile whose buffered
+  /// box holds it (each once).
+  template <class F>
+  void for_each_tile(double x, double y, F&& f) const {
+    const std::size_t cols = grid.columns(), rows = grid.rows();
+    auto range = [&](double u, std::size_t count, std::size_t& lo, std::size_t& hi) {
+      const double a = std::ceil((u - buffer) / tile - 1.0), b = std::floor((u + buffer) / tile);
+      lo = static_cast<std::size_t>(std::min(static_cast<double>(count - 1), std::max(0.0, a)));
+      hi = static_cast<std::size_t>(std::min(static_cast<double>(count - 1), std::max(0.0, b)));
+    };
+    std::size_t i0, i1, j0, j1;
+    range(x - origin.x(), cols, i0, i1);
+    range(y - origin.y(), rows, j0, j1);
+    const std::size_t core = grid.tile_of(x, y);
+    bool core_done = false;
+    for (std::size_t j = j0; j <= j1; ++j)
+      for (std::size_t k = i0; k <= i1; ++k) {
+        const std::size_t t = j * cols + k;
+        if (t == core || grid.in_buffered(grid.tile(t), x, y)) {
+          f(t);
+          core_done = core_done || t == core;
+        }
+      }
+    if (!core_done) f(core);
+  }
+};
+
+inline TilePlan make_tile_plan(const Box2d& box, const Eigen::Vector2d& anchor, double seed_cell_m, double tile_size_m,
+                               double buffer_m) {
+  const double s = seed_cell_m;
+  const double tile = std::ceil(tile_size_m / s - 1e-9) * s;
+  const double buffer = std::ceil(buffer_m / s - 1e-9) * s;
+  Eigen::Vector2d origin;
+  for (int k = 0; k < 2; ++k) origin[k] = anchor[k] + std::floor((box.min[k] - anchor[k]) / s) * s;
+  return TilePlan{TileGrid(Box2d(origin, box.max.cwiseMax(origin)), tile, buffer), origin, tile, buffer};
+}
+
+/// Exact test that not all points seen so far are collinear in x/y (streamable).
+struct CollinearityTracker {
+  bool have_a = false, have_b = false, general = false;
+  TinPoint a, b;
+  void add(double x, double y) {
+    if (general) return;
+    const TinPoint p(x, y);
+    if (!have_a) {
+      a = p;
+      have_a = true;
+    } else if (!have_b) {
+      if (p != a) {
+        b = p;
+        have_b = true;
+      }
+    } else if (CGAL::orientation(a, b, p) != CGAL::COLLINEAR) {
+      general = true;
+    }
+  }
+  /// Throws the degenerate-input error unless a third point off the line was seen.
+  void check(const char* who, std::size_t n) const {
+    if (general || n == 0) return;
+    fail(who, ": the ", n, " point", n == 1 ? " is" : "s are",
+         !have_b ? (n == 1 ? " alone" : " all at one x/y position") : " all on one line in x/y",
+         "; a TIN needs three points not on one line");
+  }
+};
+
 /// Reads every point once: throws for non-finite coordinates and for inputs whose
 /// x/y are all collinear (which includes identical points and a single point).
 template <class Range>
@@ -222,24 +294,9 @@ std::vector<Eigen::Vector3d> checked_points(const Range& points, const char* who
     if (!p[i].allFinite())
       fail(who, ": point ", i, " has a non-finite coordinate (", p[i].x(), ", ", p[i].y(), ", ", p[i].z(), ")");
   }
-  if (n == 0) return p;
-  // exact collinearity test in x/y
-  std::size_t b = n;
-  for (std::size_t i = 1; i < n; ++i)
-    if (p[i].x() != p[0].x() || p[i].y() != p[0].y()) {
-      b = i;
-      break;
-    }
-  bool collinear = true;
-  if (b < n) {
-    const TinPoint P(p[0].x(), p[0].y()), Q(p[b].x(), p[b].y());
-    for (std::size_t i = b + 1; i < n && collinear; ++i)
-      if (CGAL::orientation(P, Q, TinPoint(p[i].x(), p[i].y())) != CGAL::COLLINEAR) collinear = false;
-  }
-  if (collinear)
-    fail(who, ": the ", n, " point", n == 1 ? " is" : "s are", b == n ? (n == 1 ? " alone" : " all at one x/y position")
-                                                                      : " all on one line in x/y",
-         "; a TIN needs three points not on one line");
+  CollinearityTracker line;
+  for (std::size_t i = 0; i < n; ++i) line.add(p[i].x(), p[i].y());
+  line.check(who, n);
   return p;
 }
 
@@ -320,37 +377,13 @@ TinDensifyResult tin_densify(const Policy& policy, const Range& points, const Ti
     }
   } else {
     // ---------------------------------------------------------------- tiled
-    const double s = options.seed_cell_m;
-    const double tile = std::ceil(options.tile_size_m / s - 1e-9) * s;
-    const double buffer = std::ceil(options.tile_buffer_m / s - 1e-9) * s;
-    // tile corners on the seed grid lines (anchored at `anchor`)
-    Eigen::Vector2d origin;
-    for (int k = 0; k < 2; ++k) origin[k] = anchor[k] + std::floor((box.min[k] - anchor[k]) / s) * s;
-    const TileGrid grid(Box2d(origin, box.max.cwiseMax(origin)), tile, buffer);
-    const std::size_t cols = grid.columns(), rows = grid.rows();
+    const detail::TilePlan plan =
+        detail::make_tile_plan(box, anchor, options.seed_cell_m, options.tile_size_m, options.tile_buffer_m);
+    const TileGrid& grid = plan.grid;
     // each point goes to its core tile and to every tile whose buffered box holds it
     std::vector<std::vector<std::uint32_t>> members(grid.size());
-    auto range = [&](double u, std::size_t count, std::size_t& lo, std::size_t& hi) {
-      const double a = std::ceil((u - buffer) / tile - 1.0), b = std::floor((u + buffer) / tile);
-      lo = static_cast<std::size_t>(std::min(static_cast<double>(count - 1), std::max(0.0, a)));
-      hi = static_cast<std::size_t>(std::min(static_cast<double>(count - 1), std::max(0.0, b)));
-    };
-    for (std::size_t i = 0; i < n; ++i) {
-      std::size_t i0, i1, j0, j1;
-      range(p[i].x() - origin.x(), cols, i0, i1);
-      range(p[i].y() - origin.y(), rows, j0, j1);
-      const std::size_t core = grid.tile_of(p[i].x(), p[i].y());
-      bool core_added = false;
-      for (std::size_t j = j0; j <= j1; ++j)
-        for (std::size_t k = i0; k <= i1; ++k) {
-          const std::size_t t = j * cols + k;
-          if (t == core || grid.in_buffered(grid.tile(t), p[i].x(), p[i].y())) {
-            members[t].push_back(static_cast<std::uint32_t>(i));
-            core_added = core_added || t == core;
-          }
-        }
-      if (!core_added) members[core].push_back(static_cast<std::uint32_t>(i));
-    }
+    for (std::size_t i = 0; i < n; ++i)
+      plan.for_each_tile(p[i].x(), p[i].y(), [&](std::size_t t) { members[t].push_back(static_cast<std::uint32_t>(i)); });
     res.tile_count = grid.size();
     std::mutex mutex;
     std::atomic<std::size_t> finished{0};
