@@ -146,3 +146,39 @@ TEST_CASE("m3c2: given normals, degenerate neighbourhoods are flagged, bad optio
   CHECK_THROWS_WITH(m3c2_with_normals(exec::seq{}, cores, p.cloud1, p.cloud2, up, o),
                     doctest::Contains("normals given for 2 core points"));
 }
+
+TEST_CASE("m3c2: cylinder counts and mean offsets equal brute force (long cylinders searched by slabs)") {
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  Points c1, c2, cores;
+  for (int i = 0; i < 4000; ++i) c1.push_back({u(rng), u(rng), 0.3 * u(rng)});
+  for (int i = 0; i < 4000; ++i) c2.push_back({u(rng), u(rng), 0.5 + 0.3 * u(rng)});
+  for (int i = 0; i < 40; ++i) cores.push_back({0.5 * u(rng), 0.5 * u(rng), 0.1 * u(rng)});
+  M3c2Options o;
+  o.normal_radius_m = 0.9;
+  o.projection_radius_m = 0.3;
+  o.cylinder_half_length_m = 1.7;  // 6 slabs of 0.283 m
+  const M3c2Result r = m3c2(exec::par{2}, cores, c1, c2, o);
+  for (std::size_t i = 0; i < cores.size(); ++i) {
+    REQUIRE(r.status[i] == Status::ok);
+    const Eigen::Vector3d n = r.normal[i];
+    auto brute = [&](const Points& cloud, double& mean) {
+      std::size_t k = 0;
+      double s = 0;
+      for (const auto& p : cloud) {
+        const Eigen::Vector3d d = p - cores[i];
+        const double t = d.dot(n);
+        if (std::fabs(t) <= 1.7 && (d - t * n).squaredNorm() <= 0.09) {
+          ++k;
+          s += t;
+        }
+      }
+      mean = s / k;
+      return k;
+    };
+    double m1 = 0, m2 = 0;
+    REQUIRE(r.count1[i] == brute(c1, m1));
+    REQUIRE(r.count2[i] == brute(c2, m2));
+    REQUIRE(r.distance_m[i] == doctest::Approx(m2 - m1).epsilon(1e-12));
+  }
+}

@@ -99,18 +99,33 @@ inline void check_m3c2_options(const M3c2Options& o, const char* what) {
   if (!o.orientation.allFinite()) fail(what, ": orientation must be finite");
 }
 
-/// Offsets t along n of the points of `index` inside the cylinder (c, n, r, h), in
-/// (distance, index) order.
+/// Offsets t along n of the points of `index` inside the cylinder (c, n, r, h).
+/// The cylinder is covered by m balls on its axis, each responsible for one slab
+/// |t − t_k| ≤ w of the axis (w = h/m ≤ r, ball radius sqrt(r² + w²)), so that a long
+/// thin cylinder is not searched with one huge ball; a point is taken from the ball
+/// of its own slab only (no duplicates). Order: ball by ball, tree order inside.
 inline void cylinder_offsets(const NnIndex& index, const Eigen::Vector3d& c, const Eigen::Vector3d& n, double r,
-                             double h, std::vector<Neighbour>& scratch, std::vector<double>& t) {
+                             double h, std::vector<double>& t) {
   t.clear();
-  index.radius(c, std::sqrt(r * r + h * h), scratch);
+  const auto m = static_cast<long>(std::max(1.0, std::ceil(h / r)));
+  const double w = h / static_cast<double>(m);
   const double r2 = r * r;
-  for (const auto& p : scratch) {
-    const Eigen::Vector3d d = p.point - c;
-    const double along = d.dot(n);
-    const double radial2 = (d - along * n).squaredNorm();
-    if (radial2 <= r2 && std::fabs(along) <= h) t.push_back(along);
+  const Eigen::Vector3d c_local = c - index.centre();  // the frame the points come in
+  for (long k = 0; k < m; ++k) {
+    const double tk = -h + (2.0 * static_cast<double>(k) + 1.0) * w;
+    const Eigen::Vector3d ck = c + tk * n;
+    index.visit_radius(ck, std::sqrt(r2 + w * w), [&](std::size_t, const Eigen::Vector3d& p_local, double) {
+      // computed from the core point, identically for every ball
+      const Eigen::Vector3d d = p_local - c_local;
+      const double along = d.dot(n);
+      if (std::fabs(along) > h) return;
+      const double radial2 = (d - along * n).squaredNorm();
+      if (radial2 > r2) return;
+      long slab = static_cast<long>(std::floor((along + h) / (2.0 * w)));
+      slab = std::min(std::max(slab, 0L), m - 1);
+      if (slab != k) return;
+      t.push_back(along);
+    });
   }
 }
 
@@ -157,7 +172,7 @@ M3c2Result m3c2_impl(const Policy& policy, const Cores& cores, const Cloud1& clo
   exec::parallel_for(
       policy, n,
       [&](std::size_t b, std::size_t e) {
-        std::vector<Neighbour> nb;
+        std::vector<Eigen::Vector3d> nb;
         std::vector<double> t1, t2;
         for (std::size_t i = b; i < e; ++i) {
           const Eigen::Vector3d c = get_point(cores, i);
@@ -165,8 +180,10 @@ M3c2Result m3c2_impl(const Policy& policy, const Cores& cores, const Cloud1& clo
           if (normals) {
             nrm = get_point(*normals, i).normalized();
           } else {
-            index1.radius(c, o.normal_radius_m, nb);
-            const PlaneFit f = fit_plane(nb.size(), [&](std::size_t k) { return nb[k].point; });
+            nb.clear();
+            index1.visit_radius(c, o.normal_radius_m,
+                                [&](std::size_t, const Eigen::Vector3d& p, double) { nb.push_back(p); });
+            const PlaneFit f = fit_plane(nb.size(), [&](std::size_t k) { return nb[k]; });
             if (f.degenerate) {
               r.status[i] = Status::no_normal;
               continue;
@@ -175,8 +192,8 @@ M3c2Result m3c2_impl(const Policy& policy, const Cores& cores, const Cloud1& clo
           }
           if (nrm.dot(o.orientation) < 0.0) nrm = -nrm;
           r.normal[i] = nrm;
-          cylinder_offsets(index1, c, nrm, o.projection_radius_m, o.cylinder_half_length_m, nb, t1);
-          cylinder_offsets(index2, c, nrm, o.projection_radius_m, o.cylinder_half_length_m, nb, t2);
+          cylinder_offsets(index1, c, nrm, o.projection_radius_m, o.cylinder_half_length_m, t1);
+          cylinder_offsets(index2, c, nrm, o.projection_radius_m, o.cylinder_half_length_m, t2);
           r.count1[i] = t1.size();
           r.count2[i] = t2.size();
           if (t1.size() < o.min_points || t2.size() < o.min_points || t1.empty() || t2.empty()) {

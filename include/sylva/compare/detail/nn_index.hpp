@@ -186,6 +186,19 @@ public:
     while (!out.empty() && out.back().distance_sq > rr) out.pop_back();
   }
 
+  /// Calls f(original_index, p − centre(), |p − q|²) for every point p within
+  /// `radius` of q (inclusive), in the tree's traversal order (deterministic for a
+  /// given index and query; no allocation, no sorting). The point is passed relative
+  /// to centre() exactly as stored, so values derived from it do not depend on q.
+  template <class F>
+  void visit_radius(const Eigen::Vector3d& q, double radius, F&& f) const {
+    if (empty()) return;
+    const double qv[3] = {q[0] - centre_[0], q[1] - centre_[1], q[2] - centre_[2]};
+    const double rr = radius * radius;
+    Visitor<F> v{rr * (1.0 + 4.0 * std::numeric_limits<double>::epsilon()) + 1e-300, rr, qv, this, &f};
+    tree_->findNeighbors(v, qv, nanoflann::SearchParams());
+  }
+
   /// The k nearest points to q, sorted by (distance, index).
   void knn(const Eigen::Vector3d& q, std::size_t k, std::vector<Neighbour>& out) const {
     out.clear();
@@ -218,6 +231,24 @@ private:
       return a.distance_sq < b.distance_sq || (a.distance_sq == b.distance_sq && a.index < b.index);
     });
   }
+
+  template <class F>
+  struct Visitor {
+    double bound_sq, radius_sq;
+    const double* qv;
+    const NnIndex* self;
+    F* f;
+    void init() {}
+    std::size_t size() const { return 0; }
+    bool full() const { return true; }
+    bool addPoint(double, std::size_t j) {
+      const double* p = &self->xyz_[3 * j];
+      const double d2 = sq(p[0] - qv[0]) + sq(p[1] - qv[1]) + sq(p[2] - qv[2]);
+      if (d2 <= radius_sq) (*f)(self->original_[j], Eigen::Vector3d(p[0], p[1], p[2]), d2);
+      return true;
+    }
+    double worstDist() const { return bound_sq; }
+  };
 
   struct Adaptor {
     const std::vector<double>* xyz = nullptr;
