@@ -130,3 +130,22 @@ TEST_CASE("sylva-treereg: malformed inputs exit 1 naming file and line; bad usag
   CHECK(run_command(tool("sylva-treereg") + " " + tmp("ok.csv")).exit_code == 2);
   CHECK(run_command(tool("sylva-treereg") + " --help").exit_code == 0);
 }
+
+TEST_CASE("sylva-treereg-eval writes the CSV, the summary and the SVG box plots") {
+  const std::string dir = tmp("eval");
+  const auto r = run_command(tool("sylva-treereg-eval") + " --out " + dir +
+                             " --trials 2 --stand-size 90 --shares 0,1 --variances 0.4 --epsilons 0.65 --alphas 0.05"
+                             " --epsilon-ijs 0.35 --json " + tmp("eval.json") + " --quiet");
+  REQUIRE_MESSAGE(r.exit_code == 0, r.output);
+  const std::string csv = read_file(dir + "/results.csv");
+  std::size_t lines = 0;
+  for (char ch : csv) lines += ch == '\n';
+  CHECK(lines == 1 + 2 * (3 * 6 + 3));
+  for (const char* f : {"translation_error_vs_share.svg", "rotation_error_vs_share.svg", "translation_error_vs_variance.svg",
+                        "precision_vs_epsilon.svg", "graph_size_vs_alpha.svg", "summary.txt"})
+    CHECK_MESSAGE(std::ifstream(dir + "/" + f).good(), f);
+  CHECK(read_file(dir + "/translation_error_vs_share.svg").find("<svg") != std::string::npos);
+  CHECK(Json::parse(read_file(tmp("eval.json"))).at("records").number() == 2 * 6);
+  const auto bad = run_command(tool("sylva-treereg-eval") + " --out " + dir + " --shares 0,1.5");
+  CHECK(bad.exit_code == 2);
+}
