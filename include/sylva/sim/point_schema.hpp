@@ -35,7 +35,8 @@ inline std::string crs_wkt(const std::string& crs) {
 /// An empty cloud with the columns of a simulated scan, in this order: intensity,
 /// return_number, number_of_returns, classification, scan_direction_flag,
 /// edge_of_flight_line, scan_angle, point_source_id, gps_time, truth_class, tree_id.
-/// Origin and CRS as given; LAS scale 1 mm.
+/// Origin and CRS as given; LAS scale 1 mm, a fixed creation date (reproducible
+/// files), GPS time flagged as adjusted standard GPS time.
 inline PointCloud scan_cloud_schema(const Eigen::Vector3d& origin_world_m, const std::string& crs) {
   PointCloud c;
   c.set_origin(origin_world_m);
@@ -53,6 +54,11 @@ inline PointCloud scan_cloud_schema(const Eigen::Vector3d& origin_world_m, const
   c.metadata().crs = crs_wkt(crs);
   c.metadata().scale = Eigen::Vector3d::Constant(0.001);
   c.metadata().las_generating_software = "sylva sim";
+  // fixed creation date (reproducible bytes) and GPS time flavour: adjusted standard
+  // GPS time (global encoding bit 0), which is what the simulators write
+  c.metadata().las_creation_day = 60;
+  c.metadata().las_creation_year = 2021;
+  c.metadata().las_global_encoding = 1;
   return c;
 }
 

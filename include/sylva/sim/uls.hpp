@@ -82,6 +82,9 @@ struct UlsOptions {
   /// false: every point has class 1 (unclassified), as raw data would.
   bool classification_from_truth = false;
   std::size_t chunk_pulses = std::size_t{1} << 19;  ///< pulses per streamed chunk (memory bound)
+  /// Keep only points within this distance outside the area (the swaths of the outer
+  /// lines reach half a swath beyond it), m; negative: keep every point.
+  double keep_margin_m = -1.0;
 };
 
 /// One flight line of the plan (map frame).
@@ -222,6 +225,7 @@ UlsResult simulate_uls(const Policy& policy, const Scene& scene, const UlsOption
   };
   const double half = 0.5 * o.fov_deg * M_PI / 180.0;
   const int n = P.pulses_per_scan_line;
+  const Box2d keep = (o.area.empty() ? scene.area() : o.area).expanded(o.keep_margin_m);
   const std::size_t block = 4096;
   Progress prog(std::move(progress), static_cast<std::size_t>(P.total_pulses));
   for (const FlightLine& L : P.lines) {
@@ -268,6 +272,7 @@ UlsResult simulate_uls(const Policy& policy, const Scene& scene, const UlsOption
                 for (int r = 0; r < nr; ++r) {
                   detail::ReturnRecord rec;
                   rec.p = pos_meas + rets[static_cast<std::size_t>(r)].range_m * d_assumed;
+                  if (o.keep_margin_m >= 0.0 && !keep.contains(rec.p.head<2>())) continue;
                   rec.gps_time = gps;
                   rec.scan_angle = static_cast<float>(theta * 180.0 / M_PI);
                   rec.tree_id = rets[static_cast<std::size_t>(r)].tree_id;

@@ -1,0 +1,167 @@
+// sylva-simulate end to end. Oracles: the manifest against the files it lists (every
+// file exists; LAS point counts and columns through sylva's reader and laspy; the
+// BlocksExchange XML through an independent test-side parser: photos, tie points,
+// observations), byte-identical output for 1 and 2 threads, and bad usage.
+#include "support/run_tool.hpp"
+
+#include "sim/xml_mini.hpp"
+#include "sylva/io/las.hpp"
+#include "sylva/report/json.hpp"
+
+#include <doctest/doctest.h>
+
+#include <cstdio>
+#include <sstream>
+#include <string>
+#include <sys/stat.h>
+
+using namespace sylva;
+
+namespace {
+std::string tmp(const std::string& name) { return std::string(SYLVA_TEST_TMP) + "/simulate_tool_" + name; }
+bool exists(const std::string& p) {
+  struct stat st;
+  return ::stat(p.c_str(), &st) == 0;
+}
+test::ToolRun simulate(const std::string& args) { return test::run_command(test::tool("sylva-simulate") + " " + args); }
+std::size_t lines(const std::string& text) {
+  std::size_t n = 0;
+  for (char c : text) n += c == '\n';
+  return n;
+}
+std::string python() {
+  const std::string p = std::string(SYLVA_BINARY_DIR) + "/pyenv/bin/python";
+  return exists(p) && test::run_command(p + " -c 'import laspy'").exit_code == 0 ? p : "";
+}
+
+// Runs a preset and checks the manifest against the files; returns the manifest.
+report::Json run_and_check(const std::string& preset, double scale, const std::string& dir) {
+  test::run_command("rm -rf " + dir);
+  const auto r = simulate("--preset " + preset + " --seed 7 --scale " + std::to_string(scale) + " --out " + dir + " --quiet");
+  REQUIRE_MESSAGE(r.exit_code == 0, r.output);
+  const report::Json truth = report::Json::parse(test::read_file(dir + "/truth.json"));
+  CHECK(truth.at("preset").string() == preset);
+  CHECK(truth.at("seed").number() == 7);
+  CHECK(truth.at("origin_world_m").at(0).number() == 500000);
+  const std::size_t ntrees = truth.at("trees").size();
+  CHECK(ntrees > 10);
+  CHECK(lines(test::read_file(dir + "/trees.csv")) == ntrees + 1);
+  for (const auto& f : truth.at("files").elements()) {
+    const std::string path = dir + "/" + f.at("path").string();
+    CHECK_MESSAGE(exists(path), path);
+    if (f.at("kind").string() == "airborne_lidar" || f.at("kind").string() == "tls" || f.at("kind").string() == "machine_scan") {
+      const PointCloud c = io::Las::read(path);
+      CHECK(c.size() == static_cast<std::size_t>(f.at("points").number()));
+      REQUIRE(c.has("truth_class"));
+      REQUIRE(c.has("tree_id"));
+      const auto& tc = c.get<std::uint8_t>("truth_class");
+      const auto& id = c.get<std::int32_t>("tree_id");
+      std::size_t bad = 0;
+      for (std::size_t i = 0; i < c.size(); ++i) bad += tc[i] < 1 || tc[i] > 5 || id[i] < 0 || id[i] > static_cast<std::int32_t>(ntrees);
+      CHECK(bad == 0);
+      if (f.at("kind").string() == "airborne_lidar") {
+        CHECK(c.metadata().crs.find("TM35FIN") != std::string::npos);
+        CHECK(c.metadata().las_point_format == 6);
+      }
+      const std::string py = python();
+      if (!py.empty()) {  // an independent reader
+        const auto p = test::run_command(py + " -c \"import laspy, numpy as np; f = laspy.read('" + path +
+                                         "'); print(len(f.points), int(np.sum(f.truth_class)), int(np.sum(f.tree_id)))\"");
+        std::size_t sum_tc = 0;
+        long long sum_id = 0;
+        for (std::size_t i = 0; i < c.size(); ++i) {
+          sum_tc += tc[i];
+          sum_id += id[i];
+        }
+        CHECK(p.output == std::to_string(c.size()) + " " + std::to_string(sum_tc) + " " + std::to_string(sum_id) + "\n");
+      }
+    }
+  }
+  return truth;
+}
+}  // namespace
+
+TEST_CASE("sylva-simulate: usage errors exit 2 with a message; --help and --list exit 0") {
+  auto r = simulate("--help");
+  CHECK(r.exit_code == 0);
+  CHECK(r.output.find("--preset NAME") != std::string::npos);
+  r = simulate("--list");
+  CHECK(r.exit_code == 0);
+  CHECK(r.output.find("seedling-stand") != std::string::npos);
+  r = simulate("--preset pine-forest --out " + tmp("x"));
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("unknown preset 'pine-forest'") != std::string::npos);
+  r = simulate("--preset leaf-on");
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("--out DIR is required") != std::string::npos);
+  r = simulate("--preset leaf-on --out " + tmp("x") + " --scale 0");
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("--scale must be in (0, 10]") != std::string::npos);
+  r = simulate("--preset leaf-on --out " + tmp("x") + " --bogus 1");
+  CHECK(r.exit_code == 2);
+  // an output path that is a file: a data error (exit 1)
+  test::run_command("rm -rf " + tmp("file") + " && touch " + tmp("file"));
+  r = simulate("--preset leaf-on --out " + tmp("file") + " --quiet");
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("exists and is not a directory") != std::string::npos);
+}
+
+TEST_CASE("sylva-simulate: leaf-on writes ULS, block and truth that agree; same files for 1 and 2 threads") {
+  const std::string d1 = tmp("leafon_t1"), d2 = tmp("leafon_t2");
+  const report::Json truth = run_and_check("leaf-on", 0.003, d1);
+  const auto& ph = truth.at("photogrammetry");
+  const auto root = xml_mini::parse(test::read_file(d1 + "/block.xml"));
+  const auto& block = root->at("Block");
+  CHECK(block.at("Photogroups").at("Photogroup").all("Photo").size() == static_cast<std::size_t>(ph.at("photos").number()));
+  const auto tps = block.at("TiePoints").all("TiePoint");
+  CHECK(tps.size() == static_cast<std::size_t>(ph.at("tie_points").number()));
+  std::size_t obs = 0;
+  for (const auto* t : tps) {
+    CHECK(t->all("Measurement").size() >= 2);
+    obs += t->all("Measurement").size();
+  }
+  CHECK(obs == static_cast<std::size_t>(ph.at("observations").number()));
+  CHECK(lines(test::read_file(d1 + "/tracks.csv")) == obs + 1);
+  const report::Json cam = report::Json::parse(test::read_file(d1 + "/camera.json"));
+  CHECK(cam.at("width").number() == 1280);
+  CHECK(cam.at("height").number() == 960);
+  // determinism across thread counts: every file byte-identical
+  test::run_command("rm -rf " + d2);
+  REQUIRE(simulate("--preset leaf-on --seed 7 --scale 0.003 --out " + d2 + " --quiet --threads 2").exit_code == 0);
+  test::run_command("rm -rf " + d1 + "_1");
+  REQUIRE(simulate("--preset leaf-on --seed 7 --scale 0.003 --out " + d1 + "_1 --quiet --threads 1").exit_code == 0);
+  for (const auto& f : truth.at("files").elements()) {
+    const std::string name = f.at("path").string();
+    const std::string a = test::read_file(d1 + "_1/" + name), b = test::read_file(d2 + "/" + name);
+    CHECK_MESSAGE(!a.empty(), name);
+    CHECK_MESSAGE(a == b, name);
+  }
+  // another seed gives another forest
+  test::run_command("rm -rf " + tmp("leafon_s8"));
+  REQUIRE(simulate("--preset leaf-on --seed 8 --scale 0.003 --out " + tmp("leafon_s8") + " --quiet").exit_code == 0);
+  CHECK(test::read_file(tmp("leafon_s8") + "/trees.csv") != test::read_file(d2 + "/trees.csv"));
+}
+
+TEST_CASE("sylva-simulate: leaf-off, seedling-stand and boreal-plot write what their manifests list") {
+  const report::Json off = run_and_check("leaf-off", 0.003, tmp("leafoff"));
+  CHECK(off.at("season").string() == "leaf_off");
+  const report::Json seed = run_and_check("seedling-stand", 0.06, tmp("seedling"));
+  REQUIRE(seed.at("machine").size() == 3);
+  const auto& m0 = seed.at("machine").at(0);
+  // the transform file holds the manifest's matrix; the GNSS pose differs from it
+  std::istringstream T(test::read_file(tmp("seedling") + "/" + m0.at("T_file").string()));
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) {
+      double v;
+      T >> v;
+      CHECK(v == m0.at("T_world_machine").at(i).at(j).number());
+    }
+  CHECK(m0.at("T_world_machine_gnss").at(0).at(3).number() != m0.at("T_world_machine").at(0).at(3).number());
+  CHECK(lines(test::read_file(tmp("seedling") + "/" + m0.at("trees_file").string())) == m0.at("tree_ids").size() + 1);
+  const report::Json plot = run_and_check("boreal-plot", 0.06, tmp("plot"));
+  REQUIRE(plot.at("tls").size() == 1);
+  // the tower scanner stands 12 m above the ground
+  const auto& t0 = plot.at("tls").at(0);
+  CHECK(t0.at("T_world_scan").at(2).at(3).number() == t0.at("scanner_world_m").at(2).number());
+  CHECK(plot.at("airborne").at("file").string() == "als.las");
+}
