@@ -18,9 +18,10 @@
 //     trees also grow, so about 800/ha × (80 m)² = 512 trees in total;
 //   - ULS density: with a 30 % side overlap the block-wide pulse density is the
 //     requested 20 /m²; in the open it equals the ground point density;
-//   - the share of pulses reaching the ground under a 15 m spruce crown of length
-//     11 m at its axis is exp(−1.6 × 11) ≈ 0 and at half its radius exp(−8.8) ≈ 0.0002:
-//     ground returns under dense spruces come through gaps between crowns.
+//   - the share of sub-rays passing a 15 m spruce crown (length 0.75 × 15 ≈ 11 m,
+//     extinction 1.6 /m) is exp(−1.6 × 11) ≈ 2e-8 at its axis and exp(−1.6 × 5.6)
+//     ≈ 1.3e-4 at half its radius: ground returns under dense spruces come through
+//     the gaps between crowns.
 //
 // Run: example_02_simulate_plot [seed]
 #include "sylva/sim/scene.hpp"
