@@ -128,6 +128,9 @@ public:
     for (std::size_t j = 0; j < n; ++j) engine_->vAcc[j] = static_cast<std::uint32_t>(j);
   }
 
+  /// A temporary range would dangle in points(): bind a named range (or view) instead.
+  KdTree(const Range&&, const KdTreeOptions& = {}) = delete;
+
   KdTree(KdTree&&) noexcept = default;
   KdTree& operator=(KdTree&&) noexcept = default;
   KdTree(const KdTree&) = delete;
