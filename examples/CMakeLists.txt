@@ -24,6 +24,17 @@ foreach(src ${example_sources})
     set(name example_${name})
     target_link_libraries(${name} PRIVATE sylva::sylva ${libs})
     target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_compile_definitions(${name} PRIVATE SYLVA_EXAMPLE_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
     sylva_private_options(${name})
   endif()
 endforeach()
+
+# Every example runs with no arguments as a smoke test (their numbers are printed for
+# the reader; the assertions live in the unit tests).
+if(SYLVA_BUILD_TESTS)
+  get_property(_examples DIRECTORY PROPERTY BUILDSYSTEM_TARGETS)
+  foreach(e ${_examples})
+    add_test(NAME ${e} COMMAND ${e})
+    set_tests_properties(${e} PROPERTIES TIMEOUT 300 LABELS examples)
+  endforeach()
+endif()
