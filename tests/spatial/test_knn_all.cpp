@@ -189,3 +189,36 @@ TEST_CASE("knn_all with k close to n (every pair) equals per-point knn") {
     for (std::size_t j = 0; j < 700; ++j) REQUIRE(t.index(i, j) == bf[j].second);
   }
 }
+
+TEST_CASE("coarse_morton_order is a permutation grouping points by cell, input order within a cell") {
+  const Pts pts = oracle::clustered(50000, 36);
+  std::vector<double> xyz;
+  for (const auto& p : pts) xyz.insert(xyz.end(), {p.x(), p.y(), p.z()});
+  double lo[3], hi[3];
+  for (int d = 0; d < 3; ++d) {
+    lo[d] = hi[d] = xyz[static_cast<std::size_t>(d)];
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      lo[d] = std::min(lo[d], xyz[3 * i + static_cast<std::size_t>(d)]);
+      hi[d] = std::max(hi[d], xyz[3 * i + static_cast<std::size_t>(d)]);
+    }
+  }
+  const auto perm = spatial::detail::coarse_morton_order(xyz.data(), pts.size(), lo, hi);
+  // 50000 points: 8 levels per axis (512 cells, >= 32 points each on average; 16 levels
+  // would give 4096 cells of ~12)
+  auto cell = [&](std::uint32_t i) {
+    std::uint64_t c[3];
+    for (int d = 0; d < 3; ++d) {
+      const double q = (xyz[3 * i + static_cast<std::size_t>(d)] - lo[d]) * 8.0 / (hi[d] - lo[d]);
+      c[d] = std::min<std::uint64_t>(7, static_cast<std::uint64_t>(std::max(0.0, q)));
+    }
+    return spatial::detail::morton3(c[0], c[1], c[2]);
+  };
+  for (std::size_t s = 1; s < perm.size(); ++s) {
+    const auto a = cell(perm[s - 1]), b = cell(perm[s]);
+    REQUIRE(a <= b);
+    if (a == b) REQUIRE(perm[s - 1] < perm[s]);
+  }
+  auto sorted = perm;
+  std::sort(sorted.begin(), sorted.end());
+  for (std::uint32_t i = 0; i < sorted.size(); ++i) REQUIRE(sorted[i] == i);
+}

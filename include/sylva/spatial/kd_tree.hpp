@@ -32,6 +32,7 @@
 #include "sylva/core/bbox.hpp"
 #include "sylva/core/error.hpp"
 #include "sylva/core/point_traits.hpp"
+#include "sylva/spatial/detail/morton.hpp"
 #include "sylva/spatial/detail/nanoflann_adaptor.hpp"
 
 #include <Eigen/Core>
@@ -112,18 +113,26 @@ public:
       box.extend(p);
     }
     if (n > 0) anchor_ = box.min + 0.5 * (box.max - box.min);
+    // Feed nanoflann the points grouped by coarse Morton cells: its build sweeps
+    // subsets of points through an index array, and spatially grouped memory halves
+    // the build time on unordered input. presort[s] = range index of packed point s.
+    const double lo[3] = {box.min.x(), box.min.y(), box.min.z()}, hi[3] = {box.max.x(), box.max.y(), box.max.z()};
+    const std::vector<std::uint32_t> presort = detail::coarse_morton_order(tmp.data(), n, lo, hi);
     data_ = std::make_unique<detail::PackedPoints<Scalar>>();
     data_->xyz.resize(3 * n);
-    for (std::size_t i = 0; i < 3 * n; ++i) data_->xyz[i] = static_cast<Scalar>(tmp[i] - anchor_[static_cast<Eigen::Index>(i % 3)]);
+    for (std::size_t s = 0; s < n; ++s)
+      for (int d = 0; d < 3; ++d)
+        data_->xyz[3 * s + d] = static_cast<Scalar>(tmp[3 * std::size_t{presort[s]} + d] - anchor_[d]);
     tmp = std::vector<double>();
 
     engine_ = std::make_unique<detail::Engine<Scalar>>(3, *data_, nanoflann::KDTreeSingleIndexAdaptorParams(options.leaf_max_size));
     // Store the packed points in leaf order: leaf scans then read contiguous memory,
-    // and internal index j is the j-th point of that order.
-    order_ = engine_->vAcc;
+    // and internal index j is the j-th point of that order; order_[j] is its range index.
+    order_.resize(n);
+    for (std::size_t j = 0; j < n; ++j) order_[j] = presort[engine_->vAcc[j]];
     std::vector<Scalar> sorted(3 * n);
     for (std::size_t j = 0; j < n; ++j)
-      for (int d = 0; d < 3; ++d) sorted[3 * j + d] = data_->xyz[3 * std::size_t{order_[j]} + d];
+      for (int d = 0; d < 3; ++d) sorted[3 * j + d] = data_->xyz[3 * std::size_t{engine_->vAcc[j]} + d];
     data_->xyz.swap(sorted);
     for (std::size_t j = 0; j < n; ++j) engine_->vAcc[j] = static_cast<std::uint32_t>(j);
   }

@@ -64,6 +64,38 @@ std::vector<std::uint32_t> morton_order(const Scalar* xyz, std::size_t n) {
   return perm;
 }
 
+/// A permutation of [0, n) grouping the points (x0,y0,z0,... doubles) by the cells of
+/// a coarse grid over [lo, hi], cells in Morton order, input order within a cell: one
+/// counting sort, O(n + cells). About 32 points per cell (at most 2^7 cells per axis).
+/// Used to give the k-d tree build cache-friendly input; deterministic.
+inline std::vector<std::uint32_t> coarse_morton_order(const double* xyz, std::size_t n, const double lo[3],
+                                                       const double hi[3]) {
+  int bits = 0;
+  while (bits < 7 && (std::size_t{1} << (3 * (bits + 1))) * 32 <= n) ++bits;
+  std::vector<std::uint32_t> perm(n);
+  if (bits == 0) {
+    for (std::size_t i = 0; i < n; ++i) perm[i] = static_cast<std::uint32_t>(i);
+    return perm;
+  }
+  const std::uint64_t levels = std::uint64_t{1} << bits;
+  double scale[3];
+  for (int d = 0; d < 3; ++d) scale[d] = hi[d] > lo[d] ? static_cast<double>(levels) / (hi[d] - lo[d]) : 0.0;
+  std::vector<std::uint32_t> code(n);
+  std::vector<std::uint32_t> start((std::size_t{1} << (3 * bits)) + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint64_t c[3];
+    for (int d = 0; d < 3; ++d) {
+      const double q = (xyz[3 * i + d] - lo[d]) * scale[d];
+      c[d] = q <= 0.0 ? 0 : std::min<std::uint64_t>(levels - 1, static_cast<std::uint64_t>(q));
+    }
+    code[i] = static_cast<std::uint32_t>(morton3(c[0], c[1], c[2]));
+    ++start[code[i] + 1];
+  }
+  for (std::size_t b = 1; b < start.size(); ++b) start[b] += start[b - 1];
+  for (std::size_t i = 0; i < n; ++i) perm[start[code[i]]++] = static_cast<std::uint32_t>(i);
+  return perm;
+}
+
 }  // namespace detail
 }  // namespace spatial
 }  // namespace sylva
