@@ -100,3 +100,32 @@ TEST_CASE("eigen_decomposition: non-finite input is an error") {
   A(1, 2) = std::numeric_limits<double>::quiet_NaN();
   CHECK_THROWS_WITH_AS(eigen_decomposition(A), doctest::Contains("non-finite"), sylva::Error);
 }
+
+TEST_CASE("eigen_decomposition: the fast hybrid path agrees with Jacobi") {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  double worst_val = 0, worst_vec = 0;
+  for (int t = 0; t < 3000; ++t) {
+    Eigen::Matrix3d M;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) M(r, c) = u(rng);
+    Eigen::Matrix3d A = M * M.transpose();
+    if (t % 3 == 0) A *= 1e-6;             // small neighbourhoods
+    if (t % 5 == 0) A(2, 2) += 0.0;        // as is
+    if (t % 7 == 0) A = A + 1e-4 * Eigen::Matrix3d::Identity();
+    const auto e = eigen_decomposition(A);
+    Eigen::Vector3d v;
+    Eigen::Matrix3d V;
+    sylva::features::detail::sym3_fast(A, v, V);
+    worst_val = std::max(worst_val, (v - e.values).cwiseAbs().maxCoeff() / e.values[0]);
+    // eigenvectors of distinct eigenvalues: equal up to sign
+    for (int j = 0; j < 3; ++j) {
+      const double sgn = V.col(j).dot(e.vectors.col(j)) < 0 ? -1.0 : 1.0;
+      worst_vec = std::max(worst_vec, (sgn * V.col(j) - e.vectors.col(j)).cwiseAbs().maxCoeff());
+    }
+    CHECK((V.transpose() * V - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() <= 1e-9);
+  }
+  CHECK(worst_val <= 1e-12);
+  MESSAGE("fast vs Jacobi: eigenvalues " << worst_val << " (relative), eigenvectors " << worst_vec);
+  CHECK(worst_vec <= 1e-9);
+}

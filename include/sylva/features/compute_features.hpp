@@ -445,7 +445,7 @@ private:
 
   static EigenDecomposition eigen_decomposition_unchecked(const Eigen::Matrix3d& m) {
     EigenDecomposition e;
-    sym3_jacobi(m, e.values, e.vectors);
+    sym3_fast(m, e.values, e.vectors);
     return e;
   }
 
