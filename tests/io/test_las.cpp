@@ -615,6 +615,35 @@ TEST_CASE("LAS: non-standard attributes become extra bytes of their type") {
     CHECK(r2.get<std::uint8_t>("extra_bytes_2") == std::vector<std::uint8_t>{0x01, 0x03});
     CHECK(r2.metadata().vlrs.size() == 1);  // kept as an unknown VLR
   }
+  SUBCASE("at most 64 undescribed bytes become columns; type-0 descriptors become <name>_<i>") {
+    PointCloud s(3);
+    for (int k = 0; k < 100; ++k) {
+      auto& col = s.add<std::uint8_t>("e" + std::to_string(k));
+      for (std::size_t i = 0; i < 3; ++i) col[i] = static_cast<std::uint8_t>(k + 7 * i);
+    }
+    const std::string p = tmp_path("wide_trailing.las");
+    Las::write(p, s);
+    auto b = file_bytes(p);
+    b[227 + 2 + 8] = 'X';  // no descriptor any more: 100 undescribed bytes
+    const PointCloud r2 = Las::read_memory(b.data(), b.size(), "wide.las");
+    CHECK(r2.get<std::uint8_t>("extra_bytes_63") == s.get<std::uint8_t>("e63"));
+    CHECK_FALSE(r2.has("extra_bytes_64"));
+    auto t = file_bytes(p);
+    const std::size_t d = 227 + 54;
+    t[d + 2] = 0;  // descriptor 0: 3 undocumented bytes named "e0"
+    t[d + 3] = 3;
+    for (int k = 1; k < 3; ++k) t[d + 192 * k + 2] = t[d + 192 * k + 3] = 0;  // descriptors 1, 2: empty
+    const PointCloud r3 = Las::read_memory(t.data(), t.size(), "type0.las");
+    CHECK(r3.get<std::uint8_t>("e0_0") == s.get<std::uint8_t>("e0"));
+    CHECK(r3.get<std::uint8_t>("e0_2") == s.get<std::uint8_t>("e2"));
+    CHECK(r3.get<std::uint8_t>("e3") == s.get<std::uint8_t>("e3"));
+  }
+  SUBCASE("more than 341 extra attributes (one VLR of descriptors) is refused") {
+    PointCloud s(1);
+    for (int k = 0; k < 342; ++k) s.add<std::uint8_t>("a" + std::to_string(k));
+    CHECK_THROWS_WITH_AS(Las::write(tmp_path("342.las"), s),
+                         doctest::Contains("342 extra attributes need a 65664-byte extra-bytes VLR"), sylva::Error);
+  }
   SUBCASE("an extra-bytes name longer than 32 characters is refused") {
     PointCloud s(1);
     s.add<float>(std::string(33, 'n'));

@@ -30,9 +30,11 @@
 /// raw * scale + offset as double. Descriptor arrays (deprecated types 11-30) become
 /// `<name>_0`, `<name>_1`, ...; undocumented bytes (type 0, or a record longer than
 /// its format with no descriptor) become uint8 columns (`<name>_<i>`, resp.
-/// `extra_bytes_<i>`). The writer writes every attribute its point format cannot
-/// hold as an unscaled extra-bytes field of the column type (no_data/min/max and
-/// scaled-integer encodings of a read file are not kept; values are).
+/// `extra_bytes_<i>`), at most 64 of them per record (bytes beyond are skipped).
+/// The writer writes every attribute its point format cannot hold as an unscaled
+/// extra-bytes field of the column type, at most 341 (what one VLR describes);
+/// no_data/min/max and scaled-integer encodings of a read file are not kept,
+/// values are.
 ///
 /// **VLRs / EVLRs** other than the extra-bytes descriptor are kept in
 /// `metadata().vlrs` and written back. `metadata().crs` is the OGC WKT of
@@ -328,26 +330,38 @@ inline LasFileLayout las_open(ByteSource& src, const LasReadOptions& opts) {
       if (r.record_id == 34737) geo_asc = &r.data;
     }
   }
-  // Only one extra-bytes VLR is meaningful; a second one would describe bytes past
-  // the first: the extent check below catches records that are too short.
-  int extra_end = standard;
-  for (auto& x : L.extras) {
-    x.offset = extra_end;
-    extra_end += attribute_type_size(x.raw_type);
-    if (extra_end > H.record_length)
-      fail(f, ": extra-bytes descriptors describe more than the ", H.record_length - standard,
-           " bytes that records have after the ", standard, " standard bytes of point format ", H.point_format);
-  }
+  // Place the fields (a second extra-bytes VLR continues after the first; records
+  // too short for them are an error). Undocumented bytes become uint8 columns, the
+  // first las_max_raw_extra_bytes of them; more are skipped.
+  std::vector<LasExtraField> described;
+  described.swap(L.extras);
+  int extra_end = standard, raw_kept = 0;
   std::set<std::string> taken;
   for (const auto& s : las_standard_attributes(H.point_format)) taken.insert(s.name);
-  for (auto& x : L.extras) x.name = las_unique_name(x.name, taken);
-  for (int b = extra_end, i = 0; b < H.record_length; ++b, ++i) {  // undescribed trailing bytes
-    LasExtraField x;
-    x.name = las_unique_name("extra_bytes_" + std::to_string(i), taken);
-    x.raw_type = x.column_type = AttributeType::u8;
-    x.offset = b;
-    L.extras.push_back(std::move(x));
+  auto add_raw = [&](const std::string& base, int offset, int count, bool single) {
+    for (int j = 0; j < count && raw_kept < las_max_raw_extra_bytes; ++j, ++raw_kept) {
+      LasExtraField x;
+      x.name = las_unique_name(single ? base : base + "_" + std::to_string(j), taken);
+      x.raw_type = x.column_type = AttributeType::u8;
+      x.offset = offset + j;
+      L.extras.push_back(std::move(x));
+    }
+  };
+  for (auto& x : described) {
+    const int size = x.raw_bytes > 0 ? x.raw_bytes : attribute_type_size(x.raw_type);
+    if (extra_end + size > H.record_length)
+      fail(f, ": extra-bytes descriptors describe more than the ", H.record_length - standard,
+           " bytes that records have after the ", standard, " standard bytes of point format ", H.point_format);
+    if (x.raw_bytes > 0) {
+      add_raw(x.name, extra_end, x.raw_bytes, x.raw_bytes == 1);
+    } else {
+      x.offset = extra_end;
+      x.name = las_unique_name(x.name, taken);
+      L.extras.push_back(std::move(x));
+    }
+    extra_end += size;
   }
+  add_raw("extra_bytes", extra_end, H.record_length - extra_end, false);  // trailing bytes, no descriptor
   static const std::vector<std::uint8_t> none;
   if (!wkt.empty())
     L.crs = wkt;

@@ -147,7 +147,12 @@ struct LasExtraField {
   int offset = 0;              ///< byte offset inside the record
   bool scaled = false;         ///< value = raw * scale + offset (stored as double)
   double scale = 1.0, add = 0.0;
+  int raw_bytes = 0;           ///< > 0: a block of undocumented bytes (descriptor type 0)
 };
+
+/// At most this many undocumented extra bytes per record (descriptor type 0, or
+/// trailing bytes without a descriptor) become uint8 columns; the rest are skipped.
+inline constexpr int las_max_raw_extra_bytes = 64;
 
 /// Parses an extra-bytes VLR payload into fields placed from byte `first_offset`
 /// on. Descriptor arrays (deprecated types 11-30) become `<name>_0`, `<name>_1`...;
@@ -164,14 +169,15 @@ inline std::vector<LasExtraField> las_parse_extra_bytes(const std::vector<std::u
     const int options = p[3];
     std::string name = load_fixed_string(p + 4, 32);
     if (name.empty()) name = "extra_" + std::to_string(d);
-    if (type == 0) {  // undocumented bytes: `options` is their count
-      for (int j = 0; j < options; ++j) {
-        LasExtraField f;
-        f.name = options == 1 ? name : name + "_" + std::to_string(j);
-        f.raw_type = f.column_type = AttributeType::u8;
-        f.offset = offset++;
-        fields.push_back(f);
-      }
+    if (type == 0) {  // undocumented bytes: `options` is their count (expanded by the reader)
+      if (options == 0) continue;
+      LasExtraField f;
+      f.name = name;
+      f.raw_type = f.column_type = AttributeType::u8;
+      f.raw_bytes = options;
+      f.offset = offset;
+      offset += options;
+      fields.push_back(f);
       continue;
     }
     if (type > 30)
