@@ -1,3 +1,4 @@
+// sylva-bench-requires: classify
 // Benchmark of features::compute_features (k-d tree + kNN + full feature set) on a
 // raw float64 N x 3 point file, and of classify::Svm against libsvm's svm-train.
 //
@@ -18,9 +19,10 @@
 #include <sys/resource.h>
 #include <vector>
 
-#ifdef SYLVA_BENCH_SVM
 #include "sylva/classify/svm_libsvm.hpp"
-#endif
+
+#include <random>
+#include <sstream>
 
 namespace {
 double peak_mb() {
@@ -77,6 +79,65 @@ int bench_features(int argc, char** argv) {
               mode.c_str(), threads, k, pts.size(), best, peak_mb(), columns, checksum);
   return 0;
 }
+/// 3 classes x 8 features, Gaussian, overlapping (about 10 % Bayes error), already in
+/// [0, 1]-ish ranges; libsvm format with every feature written (no zeros skipped).
+int svm_data(int argc, char** argv) {
+  if (argc < 5) return 2;
+  const std::size_t n = std::strtoul(argv[3], nullptr, 10);
+  std::mt19937 rng(static_cast<unsigned>(std::atoi(argv[4])));
+  std::normal_distribution<double> g(0.0, 0.12);
+  std::FILE* f = std::fopen(argv[2], "w");
+  for (std::size_t i = 0; i < n; ++i) {
+    const int c = static_cast<int>(i % 3);
+    std::fprintf(f, "%d", c + 1);
+    for (int j = 0; j < 8; ++j) std::fprintf(f, " %d:%.17g", j + 1, 0.5 + 0.12 * ((c + j) % 3 - 1) + g(rng));
+    std::fprintf(f, "\n");
+  }
+  std::fclose(f);
+  return 0;
+}
+
+int bench_svm(int argc, char** argv) {
+  if (argc < 5) return 2;
+  std::ifstream in(argv[2]);
+  sylva::features::FeatureTable X;
+  std::vector<int> y;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream ss(line);
+    int label;
+    ss >> label;
+    y.push_back(label);
+    std::vector<double> row(8, 0.0);
+    std::string tok;
+    while (ss >> tok) {
+      const auto colon = tok.find(':');
+      row[static_cast<std::size_t>(std::stoi(tok.substr(0, colon)) - 1)] = std::stod(tok.substr(colon + 1));
+    }
+    X.values.insert(X.values.end(), row.begin(), row.end());
+  }
+  X.rows = y.size();
+  X.names = {"f1", "f2", "f3", "f4", "f5", "f6", "f7", "f8"};
+  sylva::classify::SvmOptions o;
+  o.scale = false;  // the file is the scaled data, as svm-train reads it
+  o.C = std::atof(argv[3]);
+  o.gamma = std::atof(argv[4]);
+  o.cache_mb = 100;  // svm-train's default
+  const double t0 = now();
+  const auto svm = sylva::classify::Svm::train(X, y, o);
+  const double t1 = now();
+  const auto p1 = svm.predict(sylva::exec::seq{}, X);
+  const double t2 = now();
+  const auto p2 = svm.predict(sylva::exec::par{2}, X);
+  const double t3 = now();
+  std::size_t right = 0;
+  for (std::size_t i = 0; i < y.size(); ++i) right += p1[i] == y[i];
+  if (argc > 5) svm.save(argv[5]);
+  std::printf("{\"impl\": \"sylva-svm\", \"samples\": %zu, \"train_seconds\": %.3f, \"predict_seconds_1thread\": %.3f, "
+              "\"predict_seconds_2threads\": %.3f, \"support_vectors\": %d, \"training_accuracy\": %.4f, \"same_par\": %s}\n",
+              y.size(), t1 - t0, t2 - t1, t3 - t2, svm.support_vectors(), double(right) / y.size(), p1 == p2 ? "true" : "false");
+  return 0;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -86,6 +147,8 @@ int main(int argc, char** argv) {
   }
   const std::string cmd = argv[1];
   if (cmd == "features") return bench_features(argc, argv);
+  if (cmd == "svm-data") return svm_data(argc, argv);
+  if (cmd == "svm") return bench_svm(argc, argv);
   std::fprintf(stderr, "unknown command %s\n", cmd.c_str());
   return 2;
 }

@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Side-by-side benchmark of sylva's eigenfeatures against pgeof, small_gicp and
+# Open3D (1M points, k = 20, 1 and 2 threads, the same points), and of classify::Svm
+# against libsvm's svm-train / svm-predict (50k samples).
+#   tests/bench/run_features.sh BUILD_DIR [POINTS]
+# BUILD_DIR: a build with -DSYLVA_BUILD_BENCH=ON (bench_features built); the peers
+# run from BUILD_DIR/benchenv (made here with pip if missing). Prints a table of wall
+# time, CPU time (user + sys) and peak resident memory per run. On a shared machine
+# compare CPU times: wall times include waiting for the cores.
+set -euo pipefail
+build=${1:?usage: run_features.sh BUILD_DIR [POINTS]}
+n=${2:-1000000}
+here=$(cd "$(dirname "$0")" && pwd)
+bench=$build/tests/bench/bench_features
+venv=$build/benchenv
+tmp=${TMPDIR:-/tmp}/sylva_bench_features
+mkdir -p "$tmp"
+if [ ! -x "$venv/bin/python" ]; then
+  python3 -m venv "$venv"
+  "$venv/bin/pip" install -q numpy pgeof small-gicp open3d || echo "run_features: some peers failed to install" >&2
+fi
+py=$venv/bin/python
+pts=$tmp/points_$n.bin
+[ -f "$pts" ] || "$py" "$here/bench_features_peers.py" make "$pts" "$n" 1 >/dev/null
+
+measure() {  # label, command...: prints "label wall cpu peak_mb"
+  local label=$1
+  shift
+  local out
+  out=$( { /usr/bin/time -f "TIME %e %U %S %M" "$@" >"$tmp/last.json"; } 2>&1 | grep '^TIME' | tail -1)
+  read -r _ wall user sys kb <<<"$out"
+  local inner
+  inner=$(grep -o '"seconds": [0-9.]*' "$tmp/last.json" | awk '{print $2}' || true)
+  printf "%-22s %8s %8.2f %8.2f %9.0f\n" "$label" "${inner:-?}" "$wall" "$(echo "$user + $sys" | bc)" "$((kb / 1024))"
+}
+
+echo "eigenfeatures, $n points, k = 20 (best of 2 runs inside each process)"
+printf "%-22s %8s %8s %8s %9s\n" "implementation" "run_s" "wall_s" "cpu_s" "peak_MB"
+for t in 1 2; do
+  measure "sylva (stream) ${t}t" "$bench" features "$pts" 20 "$t" 2 stream
+  measure "sylva (table) ${t}t" "$bench" features "$pts" 20 "$t" 2 full
+  for peer in pgeof small_gicp open3d; do
+    measure "$peer ${t}t" "$py" "$here/bench_features_peers.py" "$peer" "$pts" 20 "$t" 2 || echo "$peer: failed"
+  done
+done
+
+echo
+echo "SVM (RBF, C = 1, gamma = 0.125), 50,000 samples x 8 features, 3 classes"
+data=$tmp/svm50k.txt
+[ -f "$data" ] || "$bench" svm-data "$data" 50000 1
+/usr/bin/time -f "svm-train     wall %e s  cpu %U s" svm-train -q -c 1 -g 0.125 -m 100 "$data" "$tmp/svm.model"
+/usr/bin/time -f "svm-predict   wall %e s  cpu %U s" svm-predict -q "$data" "$tmp/svm.model" "$tmp/svm.out" >/dev/null
+/usr/bin/time -f "sylva Svm     wall %e s  cpu %U s (train + predict 1t + predict 2t)" "$bench" svm "$data" 1 0.125
