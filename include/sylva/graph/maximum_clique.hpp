@@ -6,11 +6,12 @@
 ///        Gebremedhin 2015).
 ///
 /// 1. Degeneracy order and core numbers; ω ≤ degeneracy + 1.
-/// 2. A greedy clique from every vertex (highest core first) gives a lower bound.
-/// 3. For each vertex v in degeneracy order with core(v) ≥ best, the candidates are
-///    its later neighbours u with core(u) ≥ best (a clique larger than `best` needs
-///    every member's core ≥ best). Their induced subgraph becomes a bit matrix
-///    (vertices sorted by descending local degree) searched by BBMC: each node colours
+/// 2. For each vertex v, from the end of the degeneracy order (the densest core
+///    first), with core(v) ≥ best: the candidates are its later neighbours u with
+///    core(u) ≥ best (a clique larger than `best` needs every member's core ≥ best),
+///    peeled to those with ≥ best − 1 candidate neighbours. Their induced subgraph
+///    becomes a bit matrix (vertices sorted by descending local degree) searched by
+///    BBMC: each node colours
 ///    P greedily (colour classes = independent sets, bit-parallel), branches on the
 ///    vertices of the highest colours first and prunes when |C| + colour ≤ best.
 
@@ -58,8 +59,10 @@ public:
     const DegeneracyOrder ord = degeneracy_order(g_);
     r.upper_bound = ord.degeneracy + 1;
     best_.assign(1, ord.order.back());
-    greedy(ord);
-    for (std::size_t i = 0; i < n && best_.size() < r.upper_bound && !stopped_; ++i) {
+    // Vertices from the end of the degeneracy order (the densest core) first: their
+    // later-neighbour sets are small and sit inside the highest cores, so large cliques
+    // are found by cheap sub-problems and then prune the rest by core number.
+    for (std::size_t i = n; i-- > 0 && best_.size() < r.upper_bound && !stopped_;) {
       const Vertex v = ord.order[i];
       if (ord.core[v] < best_.size()) continue;
       cand_.clear();
@@ -76,59 +79,78 @@ public:
   }
 
 private:
-  // Greedy lower bound: from each vertex (highest core first), add later candidates in
-  // order of decreasing core when adjacent to all chosen ones.
-  void greedy(const DegeneracyOrder& ord) {
-    const std::size_t n = g_.vertex_count();
-    std::vector<Vertex> c, nb;
-    for (std::size_t i = n; i-- > 0;) {
-      const Vertex v = ord.order[i];
-      if (ord.core[v] + 1 <= best_.size()) continue;
-      nb.clear();
-      for (Vertex u : g_.neighbours(v))
-        if (ord.core[u] >= best_.size()) nb.push_back(u);
-      std::sort(nb.begin(), nb.end(), [&](Vertex a, Vertex b) {
-        return ord.core[a] != ord.core[b] ? ord.core[a] > ord.core[b] : a < b;
-      });
-      c.assign(1, v);
-      for (Vertex u : nb) {
-        bool all = true;
-        for (std::size_t k = 1; k < c.size() && all; ++k) all = g_.has_edge(u, c[k]);
-        if (all) c.push_back(u);
-      }
-      if (c.size() > best_.size()) best_ = c;
-    }
-  }
-
   void solve_subproblem(Vertex v) {
-    const std::size_t k = cand_.size();
+    std::size_t k = cand_.size();
     W_ = words_for(k);
-    // local adjacency in candidate order, then renumber by descending local degree
     for (std::size_t a = 0; a < k; ++a) local_[cand_[a]] = static_cast<int>(a);
     tmp_.assign(k * W_, 0);
+    deg_.assign(k, 0);
     for (std::size_t a = 0; a < k; ++a) {
       Word* ra = tmp_.data() + a * W_;
       for (Vertex w : g_.neighbours(cand_[a])) {
         const int j = local_[w];
-        if (j >= 0) set_bit(ra, static_cast<std::size_t>(j));
+        if (j >= 0) {
+          set_bit(ra, static_cast<std::size_t>(j));
+          ++deg_[a];
+        }
       }
     }
     for (std::size_t a = 0; a < k; ++a) local_[cand_[a]] = -1;
-    perm_.resize(k);
-    std::iota(perm_.begin(), perm_.end(), std::size_t{0});
-    deg_.resize(k);
-    for (std::size_t a = 0; a < k; ++a) deg_[a] = count(tmp_.data() + a * W_, W_);
-    std::stable_sort(perm_.begin(), perm_.end(), [&](std::size_t a, std::size_t b) { return deg_[a] > deg_[b]; });
-    inv_.resize(k);
-    for (std::size_t a = 0; a < k; ++a) inv_[perm_[a]] = a;
-    rows_.assign(k * W_, 0);
-    for (std::size_t a = 0; a < k; ++a) {
-      const Word* src = tmp_.data() + perm_[a] * W_;
-      Word* dst = rows_.data() + a * W_;
-      for_each_bit(src, W_, [&](std::size_t j) { set_bit(dst, inv_[j]); });
+    // peel: a candidate in a clique larger than best_ (with v) has >= best_ − 1
+    // neighbours among the candidates
+    const std::size_t need = best_.size() - 1;
+    alive_.assign(W_, 0);
+    for (std::size_t a = 0; a < k; ++a) set_bit(alive_.data(), a);
+    std::size_t count_alive = k;
+    for (bool changed = true; changed;) {
+      changed = false;
+      for (std::size_t a = 0; a < k; ++a) {
+        if (!test_bit(alive_.data(), a) || deg_[a] >= need) continue;
+        reset_bit(alive_.data(), a);
+        --count_alive;
+        changed = true;
+        for_each_bit(tmp_.data() + a * W_, W_, [&](std::size_t j) {
+          if (test_bit(alive_.data(), j)) --deg_[j];
+        });
+      }
     }
-    members_.resize(k);
-    for (std::size_t a = 0; a < k; ++a) members_[a] = cand_[perm_[a]];
+    if (count_alive < best_.size()) {
+      ++nodes_;
+      return;
+    }
+    // renumber the survivors by descending local degree (counting sort, ties by index)
+    perm_.clear();
+    std::size_t maxdeg = 0;
+    for (std::size_t a = 0; a < k; ++a)
+      if (test_bit(alive_.data(), a)) maxdeg = std::max(maxdeg, deg_[a]);
+    bucket_.assign(maxdeg + 2, 0);
+    for (std::size_t a = 0; a < k; ++a)
+      if (test_bit(alive_.data(), a)) ++bucket_[maxdeg - deg_[a] + 1];
+    for (std::size_t d = 1; d < bucket_.size(); ++d) bucket_[d] += bucket_[d - 1];
+    perm_.resize(count_alive);
+    for (std::size_t a = 0; a < k; ++a)
+      if (test_bit(alive_.data(), a)) perm_[bucket_[maxdeg - deg_[a]]++] = a;
+    const std::size_t kk = count_alive;
+    const std::size_t WW = words_for(kk);
+    inv_.assign(k, 0);
+    for (std::size_t a = 0; a < kk; ++a) inv_[perm_[a]] = a;
+    rows_.assign(kk * WW, 0);
+    for (std::size_t a = 0; a < kk; ++a) {
+      const Word* src = tmp_.data() + perm_[a] * W_;
+      Word* dst = rows_.data() + a * WW;
+      for (std::size_t w = 0; w < W_; ++w) {
+        Word bits = src[w] & alive_[w];
+        while (bits) {
+          const std::size_t j = w * 64 + static_cast<std::size_t>(lowest_bit(bits));
+          bits &= bits - 1;
+          set_bit(dst, inv_[j]);
+        }
+      }
+    }
+    members_.resize(kk);
+    for (std::size_t a = 0; a < kk; ++a) members_[a] = cand_[perm_[a]];
+    k = kk;
+    W_ = WW;
 
     const std::size_t levels = k + 2;
     if (P_.size() < levels * W_) P_.resize(levels * W_);
@@ -206,8 +228,8 @@ private:
   MaximumCliqueOptions opt_;
   std::vector<int> local_;
   std::vector<Vertex> cand_, members_, best_, current_;
-  std::vector<Word> tmp_, rows_, P_, U_, Q_;
-  std::vector<std::size_t> perm_, inv_, deg_, order_, colour_;
+  std::vector<Word> tmp_, rows_, P_, U_, Q_, alive_;
+  std::vector<std::size_t> perm_, inv_, deg_, order_, colour_, bucket_;
   std::size_t W_ = 0, k_ = 0;
   std::uint64_t nodes_ = 0;
   bool stopped_ = false;

@@ -13,7 +13,18 @@ inline std::size_t words_for(std::size_t bits) { return (bits + 63) / 64; }
 inline void set_bit(Word* b, std::size_t i) { b[i >> 6] |= Word{1} << (i & 63); }
 inline void reset_bit(Word* b, std::size_t i) { b[i >> 6] &= ~(Word{1} << (i & 63)); }
 inline bool test_bit(const Word* b, std::size_t i) { return (b[i >> 6] >> (i & 63)) & 1u; }
-inline int popcount(Word w) { return __builtin_popcountll(w); }
+/// Population count: the hardware instruction where the target has it (-mpopcnt,
+/// -march=native), else an inline SWAR count (faster than libgcc's __popcountdi2 call).
+inline int popcount(Word w) {
+#if defined(__POPCNT__)
+  return __builtin_popcountll(w);
+#else
+  w = w - ((w >> 1) & 0x5555555555555555ull);
+  w = (w & 0x3333333333333333ull) + ((w >> 2) & 0x3333333333333333ull);
+  w = (w + (w >> 4)) & 0x0f0f0f0f0f0f0f0full;
+  return static_cast<int>((w * 0x0101010101010101ull) >> 56);
+#endif
+}
 inline int lowest_bit(Word w) { return __builtin_ctzll(w); }
 
 inline bool any(const Word* a, std::size_t W) {
