@@ -1,9 +1,62 @@
 #!/usr/bin/env bash
-# The main job on sample data: grows with the library (see README "Quick start").
+# The main job on simulated sample data (run by scripts/quickstart.sh):
+#   1. simulate a small leaf-on forest block with known truth (ULS + UAV image block),
+#   2. inspect the ULS cloud,
+#   3. filter ground and the canopy surface (progressive TIN densification),
+#   4. rasterise the CHM and detect tree tops,
+#   5. register the detected tops to the true stem map from a wrong initial pose
+#      (tree-top graph registration), and compare clouds.
+# Steps whose tool is not built (a missing optional component) are skipped with a note.
+# The hybrid bundle adjustment (sylva-align) joins as the last step when it lands.
 set -euo pipefail
-build=${1:-build}
+build=$(cd "${1:-build}" && pwd)
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
+tools="$build/tools"
 out="$build/quickstart"
+rm -rf "$out"
 mkdir -p "$out"
-echo "== sylva quick start: output in $out"
-ls "$build/tools" 2>/dev/null | grep '^sylva-' || true
+have() { [ -x "$tools/$1" ]; }
+step() { printf '\n== %s\n' "$*"; }
+
+step "1. simulate a leaf-on block (seed 1) -> $out/sim"
+"$tools/sylva-simulate" --preset leaf-on --seed 1 --out "$out/sim" --json "$out/simulate.json"
+
+step "2. sylva-info uls.las"
+"$tools/sylva-info" "$out/sim/uls.las" --json "$out/info.json"
+
+if have sylva-ground; then
+  step "3a. ground filter (TIN densification) -> ground.las"
+  "$tools/sylva-ground" "$out/sim/uls.las" "$out/ground.las" --json "$out/ground.json"
+fi
+if have sylva-canopy; then
+  step "3b. canopy filter (upside-down TIN densification) -> canopy.las"
+  "$tools/sylva-canopy" "$out/sim/uls.las" "$out/canopy.las" --json "$out/canopy.json"
+fi
+if have sylva-raster && [ -f "$out/ground.las" ]; then
+  step "4a. CHM raster"
+  "$tools/sylva-raster" chm "$out/ground.las" "$out/chm.asc" --json "$out/chm.json"
+fi
+if have sylva-treetops && [ -f "$out/ground.las" ]; then
+  step "4b. tree tops from the CHM"
+  "$tools/sylva-treetops" "$out/ground.las" "$out/tops.csv" --json "$out/tops.json"
+fi
+if have sylva-treereg; then
+  tops="$out/sim/trees.csv"
+  [ -f "$out/tops.csv" ] && tops="$out/tops.csv"
+  step "5a. tree-top graph registration of $(basename "$tops") to the true map, from an initial guess 2.9 m off"
+  # initial guess: a (2, -2, 0.5) m shift -- the GNSS error of a consumer receiver; truth: identity
+  cat > "$out/T0.txt" <<'T0'
+1 0 0 2
+0 1 0 -2
+0 0 1 0.5
+0 0 0 1
+T0
+  "$tools/sylva-treereg" "$tops" "$out/sim/trees.csv" --init "$out/T0.txt" --out "$out/T.txt" \
+    --json "$out/treereg.json" || echo "(no registration: see $out/treereg.json)"
+  [ -f "$out/T.txt" ] && { echo "estimated T (detected tops -> map):"; cat "$out/T.txt"; }
+fi
+if have sylva-compare && [ -f "$out/canopy.las" ]; then
+  step "5b. canopy surface vs the full ULS cloud (point-to-point)"
+  "$tools/sylva-compare" --method p2p "$out/canopy.las" "$out/sim/uls.las" --json "$out/compare.json"
+fi
+printf '\n== done: reports in %s\n' "$out"
