@@ -196,12 +196,8 @@ inline void be_measurement(XmlWriter& w, const BlocksExchangeMeasurement& m) {
 
 }  // namespace detail
 
-/// The document as XML text. @throws sylva::Error on an inconsistent block (duplicate
-/// ids, measurements in unknown photos, non-finite numbers, characters XML cannot hold),
-/// naming the element.
-inline std::string to_xml(const BlocksExchange& b) {
-  detail::be_check(b);
-  detail::XmlWriter w;
+namespace detail {
+inline void be_write(const BlocksExchange& b, XmlWriter& w) {
   w.open("BlocksExchange", {{"version", b.version}});
   if (!b.srs.empty()) {
     w.open("SpatialReferenceSystems");
@@ -320,19 +316,36 @@ inline std::string to_xml(const BlocksExchange& b) {
   }
   w.close();  // Block
   w.close();  // BlocksExchange
+}
+}  // namespace detail
+
+/// The document as XML text. @throws sylva::Error on an inconsistent block (duplicate
+/// ids, measurements in unknown photos, non-finite numbers, characters XML cannot hold),
+/// naming the element.
+inline std::string to_xml(const BlocksExchange& b) {
+  detail::be_check(b);
+  detail::XmlWriter w;
+  detail::be_write(b, w);
   return w.str();
 }
 
-/// Writes the document to `path` atomically (temporary file + rename).
-/// @throws sylva::Error as to_xml, or when the file cannot be written.
+/// Writes the document to `path` atomically (temporary file + rename), streaming (the
+/// text is never held whole). @throws sylva::Error as to_xml (prefixed with the
+/// path), or when the file cannot be written; no file is left behind then.
 inline void write_blocks_exchange(const std::string& path, const BlocksExchange& b) {
-  std::string xml;
   try {
-    xml = to_xml(b);
+    detail::be_check(b);
   } catch (const Error& e) {
     fail(path, ": ", e.what());
   }
-  detail::write_text_file(path, xml);
+  detail::AtomicOutputFile f(path);
+  detail::XmlWriter w(&f.stream());
+  try {
+    detail::be_write(b, w);
+  } catch (const Error& e) {
+    fail(path, ": ", e.what());
+  }
+  f.commit();
 }
 
 /// The BlocksExchange format policy (write now; read arrives with the hybrid adjustment).

@@ -103,6 +103,8 @@ inline Preset make_preset(const std::string& name, double scale) {
     p.uls.altitude_agl_m = 80.0;
     p.uls.density_per_m2 = 50.0;
     p.uls.side_overlap = 0.3;
+    p.uls.boresight_error_deg = Eigen::Vector3d(0.005, -0.008, 0.01);  // a well-calibrated system
+    p.uls.trajectory_error_m = 0.03;                                   // RTK/PPK-grade trajectory
     p.photo = true;
     p.photo_block.altitude_agl_m = 100.0;
     p.photo_block.forward_overlap = 0.85;

@@ -7,6 +7,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -41,10 +42,11 @@ inline std::string xml_number(double v, const std::string& what) {
   return std::string(buf, r.ptr);
 }
 
-/// Builds an indented XML document in memory.
+/// Builds an indented XML document in memory, or streams it to `sink` (flushed in
+/// pieces of about 1 MB, so a large document is never held whole).
 class XmlWriter {
 public:
-  XmlWriter() { out_ = "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"; }
+  explicit XmlWriter(std::ostream* sink = nullptr) : sink_(sink) { out_ = "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"; }
 
   /// Opens <name attr="value"...>.
   void open(const std::string& name, const std::vector<std::pair<std::string, std::string>>& attrs = {}) {
@@ -67,6 +69,13 @@ public:
     stack_.pop_back();
     indent();
     out_ += "</" + name + ">\n";
+    if (sink_ && (out_.size() > (std::size_t{1} << 20) || stack_.empty())) flush();
+  }
+  /// Writes the buffered text to the sink (no-op without one).
+  void flush() {
+    if (!sink_) return;
+    sink_->write(out_.data(), static_cast<std::streamsize>(out_.size()));
+    out_.clear();
   }
   /// <name>text</name> on one line.
   void text(const std::string& name, const std::string& value) {
@@ -88,14 +97,15 @@ public:
     for (const auto& s : stack_) p += (p.empty() ? "" : "/") + s;
     return p;
   }
-  /// The document (all elements must be closed).
+  /// The document (all elements must be closed; without a sink).
   const std::string& str() const {
-    SYLVA_ASSERT(stack_.empty());
+    SYLVA_ASSERT(stack_.empty() && !sink_);
     return out_;
   }
 
 private:
   void indent() { out_.append(stack_.size(), '\t'); }
+  std::ostream* sink_ = nullptr;
   std::string out_;
   std::vector<std::string> stack_;
 };

@@ -6,7 +6,7 @@
 #include "sylva/sim/random.hpp"
 #include "sylva/sim/scene.hpp"
 
-#include <Eigen/Core>
+#include <Eigen/Geometry>  // cross()
 
 #include <algorithm>
 #include <array>
