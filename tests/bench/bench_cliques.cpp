@@ -20,6 +20,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <functional>
 #include <random>
@@ -32,12 +33,14 @@ using graph::Graph;
 
 namespace {
 
+/// Best of `repeats` runs, in CPU seconds of this process (std::clock): both sides run
+/// single-threaded, and CPU time is robust to other load on a shared machine.
 double seconds_of(const std::function<void()>& f, int repeats) {
   double best = 1e300;
   for (int r = 0; r < repeats; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();
     f();
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    best = std::min(best, double(std::clock() - c0) / CLOCKS_PER_SEC);
   }
   return best;
 }
@@ -130,7 +133,7 @@ int main(int argc, char** argv) {
     rows.push_back(bench_graph("G(" + std::to_string(n) + ", 0.05)", g, n > 2000 ? 1 : repeats));
     std::fprintf(stderr, "done: %s\n", rows.back().name.c_str());
   }
-  std::printf("\nMaximal cliques (all, min size 1) and maximum clique, 1 thread, best of %d runs\n", repeats);
+  std::printf("\nMaximal cliques (all, min size 1) and maximum clique, 1 thread, CPU seconds, best of %d runs\n", repeats);
   std::printf("%-18s %6s %8s | %9s %9s %5s | %9s %9s %9s %7s | %4s %4s %9s %9s %7s\n", "graph", "n", "m", "cliques",
               "igraph", "same", "sylva_s", "list_s", "igraph_s", "speedup", "w", "w_ig", "max_s", "ig_num_s", "speedup");
   for (const auto& r : rows)

@@ -5,7 +5,8 @@
 ///        decomposed per vertex with core-number pruning (PMC: Rossi, Gleich &
 ///        Gebremedhin 2015).
 ///
-/// 1. Degeneracy order and core numbers; ω ≤ degeneracy + 1.
+/// 1. Degeneracy order and core numbers; ω ≤ degeneracy + 1; greedy cliques from the
+///    16 vertices of the densest core give a first lower bound.
 /// 2. For each vertex v, from the end of the degeneracy order (the densest core
 ///    first), with core(v) ≥ best: the candidates are its later neighbours u with
 ///    core(u) ≥ best (a clique larger than `best` needs every member's core ≥ best),
@@ -47,7 +48,7 @@ namespace detail {
 class CliqueSearch {
 public:
   CliqueSearch(const Graph& g, const MaximumCliqueOptions& opt)
-      : g_(g), opt_(opt), local_(g.vertex_count(), -1), start_(std::chrono::steady_clock::now()) {}
+      : g_(g), opt_(opt), start_(std::chrono::steady_clock::now()) {}
 
   MaximumClique run() {
     const std::size_t n = g_.vertex_count();
@@ -58,18 +59,38 @@ public:
     }
     const DegeneracyOrder ord = degeneracy_order(g_);
     r.upper_bound = ord.degeneracy + 1;
+    order_of_ = &ord.order;
+    local_.assign(n, 0);
+    // forward adjacency in degeneracy positions: for position p, the positions q > p of
+    // its neighbours (each edge stored once, at its earlier end)
+    fwd_off_.assign(n + 1, 0);
+    for (std::size_t p = 0; p < n; ++p) {
+      std::size_t c = 0;
+      for (Vertex u : g_.neighbours(ord.order[p])) c += ord.position[u] > p;
+      fwd_off_[p + 1] = fwd_off_[p] + c;
+    }
+    fwd_.resize(fwd_off_[n]);
+    core_.resize(n);
+    for (std::size_t p = 0; p < n; ++p) {
+      std::size_t k = fwd_off_[p];
+      for (Vertex u : g_.neighbours(ord.order[p]))
+        if (ord.position[u] > p) fwd_[k++] = ord.position[u];
+      core_[p] = ord.core[ord.order[p]];
+    }
     best_.assign(1, ord.order.back());
+    // A greedy clique from each of the last few vertices (the densest core): a large
+    // clique found here prunes most sub-problems by core number at once.
+    for (std::size_t t = 0; t < std::min<std::size_t>(n, 16); ++t) greedy_from(ord, n - 1 - t);
     // Vertices from the end of the degeneracy order (the densest core) first: their
     // later-neighbour sets are small and sit inside the highest cores, so large cliques
     // are found by cheap sub-problems and then prune the rest by core number.
     for (std::size_t i = n; i-- > 0 && best_.size() < r.upper_bound && !stopped_;) {
-      const Vertex v = ord.order[i];
-      if (ord.core[v] < best_.size()) continue;
+      if (core_[i] < best_.size()) continue;
       cand_.clear();
-      for (Vertex u : g_.neighbours(v))
-        if (ord.position[u] > i && ord.core[u] >= best_.size()) cand_.push_back(u);
+      for (std::size_t k = fwd_off_[i]; k < fwd_off_[i + 1]; ++k)
+        if (core_[fwd_[k]] >= best_.size()) cand_.push_back(fwd_[k]);
       if (cand_.size() < best_.size()) continue;
-      solve_subproblem(v);
+      solve_subproblem(ord.order[i]);
     }
     r.vertices = best_;
     std::sort(r.vertices.begin(), r.vertices.end());
@@ -79,39 +100,101 @@ public:
   }
 
 private:
+  // Greedy: C = {v}; repeatedly add the candidate adjacent to the most remaining
+  // candidates (bitset popcounts over v's neighbourhood).
+  void greedy_from(const DegeneracyOrder& ord, std::size_t pos) {
+    const Vertex v = ord.order[pos];
+    cand_.clear();
+    for (Vertex u : g_.neighbours(v))
+      if (core_[ord.position[u]] >= best_.size()) cand_.push_back(ord.position[u]);
+    const std::size_t k = cand_.size();
+    if (k + 1 <= best_.size()) return;
+    const std::size_t W = words_for(k + 1);
+    for (std::size_t a = 0; a < k; ++a) local_[cand_[a]] = static_cast<Vertex>(a + 1);
+    tmp_.assign((k + 1) * W, 0);
+    for (std::size_t a = 0; a < k; ++a)
+      for (Vertex w : g_.neighbours(ord.order[cand_[a]])) {
+        const std::size_t l = local_[ord.position[w]];
+        set_bit(tmp_.data() + a * W, l == 0 ? k : l - 1);
+      }
+    for (std::size_t a = 0; a < k; ++a) local_[cand_[a]] = 0;
+    std::vector<Word> P(W, 0);
+    for (std::size_t a = 0; a < k; ++a) set_bit(P.data(), a);
+    std::vector<Vertex> c(1, v);
+    while (any(P.data(), W)) {
+      std::size_t best_u = 0, best_c = 0;
+      bool found = false;
+      for_each_bit(P.data(), W, [&](std::size_t u) {
+        const std::size_t cnt = count_and(P.data(), tmp_.data() + u * W, W);
+        if (!found || cnt > best_c) {
+          best_u = u;
+          best_c = cnt;
+          found = true;
+        }
+      });
+      c.push_back(ord.order[cand_[best_u]]);
+      assign_and(P.data(), P.data(), tmp_.data() + best_u * W, W);
+    }
+    if (c.size() > best_.size()) best_ = c;
+  }
+
   void solve_subproblem(Vertex v) {
     std::size_t k = cand_.size();
-    W_ = words_for(k);
-    for (std::size_t a = 0; a < k; ++a) local_[cand_[a]] = static_cast<int>(a);
-    tmp_.assign(k * W_, 0);
-    deg_.assign(k, 0);
+    // local adjacency; positions outside the candidate set map to the dummy index k
+    // (row and column k are scratch), which keeps the inner loop free of branches
+    W_ = words_for(k + 1);
+    for (std::size_t a = 0; a < k; ++a) local_[cand_[a]] = static_cast<Vertex>(a + 1);  // 0 = not a candidate
+    tmp_.assign((k + 1) * W_, 0);
+    const std::size_t W = W_;
+    Word* const rows0 = tmp_.data();
     for (std::size_t a = 0; a < k; ++a) {
-      Word* ra = tmp_.data() + a * W_;
-      for (Vertex w : g_.neighbours(cand_[a])) {
-        const int j = local_[w];
-        if (j >= 0) {
-          set_bit(ra, static_cast<std::size_t>(j));
-          ++deg_[a];
-        }
+      Word* ra = rows0 + a * W;
+      const Vertex* q = fwd_.data() + fwd_off_[cand_[a]];
+      const Vertex* q1 = fwd_.data() + fwd_off_[cand_[a] + 1];
+      for (; q != q1; ++q) {
+        const std::size_t l = local_[*q];
+        const std::size_t j = l == 0 ? k : l - 1;  // a conditional move, not a branch
+        set_bit(ra, j);
+        set_bit(rows0 + j * W, a);
       }
     }
-    for (std::size_t a = 0; a < k; ++a) local_[cand_[a]] = -1;
+    for (std::size_t a = 0; a < k; ++a) local_[cand_[a]] = 0;
+    deg_.resize(k);
+    const std::size_t dummy_word = k >> 6;
+    const Word dummy_mask = ~(Word{1} << (k & 63));
+    for (std::size_t a = 0; a < k; ++a) {
+      Word* ra = tmp_.data() + a * W_;
+      ra[dummy_word] &= dummy_mask;
+      deg_[a] = count(ra, W_);
+    }
     // peel: a candidate in a clique larger than best_ (with v) has >= best_ − 1
     // neighbours among the candidates
     const std::size_t need = best_.size() - 1;
     alive_.assign(W_, 0);
     for (std::size_t a = 0; a < k; ++a) set_bit(alive_.data(), a);
     std::size_t count_alive = k;
-    for (bool changed = true; changed;) {
-      changed = false;
-      for (std::size_t a = 0; a < k; ++a) {
-        if (!test_bit(alive_.data(), a) || deg_[a] >= need) continue;
+    stack_.clear();
+    for (std::size_t a = 0; a < k; ++a)
+      if (deg_[a] < need) {
         reset_bit(alive_.data(), a);
-        --count_alive;
-        changed = true;
-        for_each_bit(tmp_.data() + a * W_, W_, [&](std::size_t j) {
-          if (test_bit(alive_.data(), j)) --deg_[j];
-        });
+        stack_.push_back(a);
+      }
+    while (!stack_.empty()) {
+      const std::size_t a = stack_.back();
+      stack_.pop_back();
+      --count_alive;
+      if (count_alive < best_.size()) break;  // the sub-problem is dead anyway
+      const Word* ra = tmp_.data() + a * W_;
+      for (std::size_t w = 0; w < W_; ++w) {
+        Word bits = ra[w] & alive_[w];
+        while (bits) {
+          const std::size_t j = w * 64 + static_cast<std::size_t>(lowest_bit(bits));
+          bits &= bits - 1;
+          if (--deg_[j] < need) {
+            reset_bit(alive_.data(), j);
+            stack_.push_back(j);
+          }
+        }
       }
     }
     if (count_alive < best_.size()) {
@@ -148,7 +231,7 @@ private:
       }
     }
     members_.resize(kk);
-    for (std::size_t a = 0; a < kk; ++a) members_[a] = cand_[perm_[a]];
+    for (std::size_t a = 0; a < kk; ++a) members_[a] = (*order_of_)[cand_[perm_[a]]];
     k = kk;
     W_ = WW;
 
@@ -226,10 +309,13 @@ private:
 
   const Graph& g_;
   MaximumCliqueOptions opt_;
-  std::vector<int> local_;
-  std::vector<Vertex> cand_, members_, best_, current_;
+  std::vector<Vertex> cand_, members_, best_, current_;  // cand_: degeneracy positions
+  std::vector<std::size_t> fwd_off_;
+  std::vector<Vertex> fwd_, core_;
+  const std::vector<Vertex>* order_of_ = nullptr;
+  std::vector<Vertex> local_;  // position -> local index, or a dummy index
   std::vector<Word> tmp_, rows_, P_, U_, Q_, alive_;
-  std::vector<std::size_t> perm_, inv_, deg_, order_, colour_, bucket_;
+  std::vector<std::size_t> perm_, inv_, deg_, order_, colour_, bucket_, stack_;
   std::size_t W_ = 0, k_ = 0;
   std::uint64_t nodes_ = 0;
   bool stopped_ = false;
