@@ -158,6 +158,10 @@ TEST_CASE("sylva-simulate: leaf-off, seedling-stand and boreal-plot write what t
     }
   CHECK(m0.at("T_world_machine_gnss").at(0).at(3).number() != m0.at("T_world_machine").at(0).at(3).number());
   CHECK(lines(test::read_file(tmp("seedling") + "/" + m0.at("trees_file").string())) == m0.at("tree_ids").size() + 1);
+  // the list leaves the seedlings out: only trees >= 4 m, all of them within 20 m
+  CHECK(m0.at("tree_ids").size() < m0.at("tree_ids_in_range").size());
+  for (const auto& id : m0.at("tree_ids").elements())
+    CHECK(seed.at("trees").at(static_cast<std::size_t>(id.number()) - 1).at("height_m").number() >= 4.0);
   const report::Json plot = run_and_check("boreal-plot", 0.06, tmp("plot"));
   REQUIRE(plot.at("tls").size() == 1);
   // the tower scanner stands 12 m above the ground

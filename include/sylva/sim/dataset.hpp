@@ -11,8 +11,8 @@
 ///   (4×4 row-major, p_world = T · p_scan: the `sylva-register` convention);
 /// - `machine_K.las`: machine scan K in the machine frame, `machine_K_T_world_machine.txt`
 ///   (truth) and `machine_K_T_world_machine_gnss.txt` (GNSS + heading: an initial
-///   guess), `machine_K_trees.csv` (x,y,z,height of the tree tops within the map
-///   radius, machine frame);
+///   guess), `machine_K_trees.csv` (x,y,z,height of the tops of the trees of at
+///   least `machine_tree_min_height_m` within the map radius, machine frame);
 /// - `trees.csv` (x,y,z,height: tree tops, world) and `trees_truth.csv` (every field);
 /// - `block.xml` (BlocksExchange: measured initial poses, tie points, GCPs),
 ///   `block_truth.xml` (same with the true poses), `cameras_truth.csv`,
@@ -59,6 +59,9 @@ struct Preset {
   PhotoBlockOptions photo_block;
   std::vector<TlsOptions> tls;
   std::vector<MachineScanOptions> machine;
+  /// Trees listed in machine_K_trees.csv: at least this tall (the stems a machine's
+  /// scanner detects; seedlings are left out), m. trees_in_range in the manifest lists all.
+  double machine_tree_min_height_m = 4.0;
 };
 
 /// Names of the built-in presets.
@@ -410,8 +413,11 @@ report::Json write_dataset(const Policy& policy, const Preset& preset, std::uint
     detail::write_matrix_txt(dir + "/" + base + "_T_world_machine_gnss.txt", Tm);
     std::string csv = "x,y,z,height\n";
     const Eigen::Isometry3d T_machine_map = r.pose.T_map_machine.inverse();
+    std::vector<int> listed;
     for (std::int32_t id : r.trees_in_range) {
       const Tree& t = scene.tree(id);
+      if (t.height_m < preset.machine_tree_min_height_m) continue;
+      listed.push_back(id);
       const Eigen::Vector3d top = T_machine_map * t.top_map_m();
       csv += detail::num(top.x()) + "," + detail::num(top.y()) + "," + detail::num(top.z()) + "," + detail::num(t.height_m) + "\n";
     }
@@ -429,7 +435,9 @@ report::Json write_dataset(const Policy& policy, const Preset& preset, std::uint
     j["heading_sigma_deg"] = preset.machine[k].heading_sigma_deg;
     j["max_radius_m"] = preset.machine[k].max_radius_m;
     j["trees_file"] = base + "_trees.csv";
-    j["tree_ids"] = std::vector<int>(r.trees_in_range.begin(), r.trees_in_range.end());
+    j["tree_ids_in_range"] = std::vector<int>(r.trees_in_range.begin(), r.trees_in_range.end());
+    j["tree_ids"] = listed;
+    j["trees_min_height_m"] = preset.machine_tree_min_height_m;
     j["points"] = static_cast<unsigned long long>(r.points);
     machine_list.push_back(j);
     report::Json f = detail::file_entry(base + ".las", "machine_scan", "machine", "crane profiler scan; p_world = T_world_machine p_machine");
@@ -437,7 +445,8 @@ report::Json write_dataset(const Policy& policy, const Preset& preset, std::uint
     files.push_back(f);
     files.push_back(detail::file_entry(base + "_T_world_machine.txt", "transform", "machine->world", "4x4 row-major, true"));
     files.push_back(detail::file_entry(base + "_T_world_machine_gnss.txt", "transform", "machine->world", "4x4 row-major, from GNSS and heading"));
-    files.push_back(detail::file_entry(base + "_trees.csv", "tree_tops", "machine", "x,y,z,height of the tree tops within the radius"));
+    files.push_back(detail::file_entry(base + "_trees.csv", "tree_tops", "machine",
+                                       "x,y,z,height of the tree tops within the radius, trees >= trees_min_height_m"));
     say(base + ".las: " + std::to_string(r.points) + " points, " + std::to_string(r.trees_in_range.size()) + " trees in range");
   }
   if (!preset.machine.empty()) truth["machine"] = machine_list;
