@@ -1,0 +1,211 @@
+#pragma once
+/// @file detail/points.hpp
+/// @brief Internals shared by the registration methods: input gathering (checked,
+///        centred double copies), local covariances from k nearest neighbours, small
+///        pose helpers.
+
+#include "sylva/core/error.hpp"
+#include "sylva/core/exec.hpp"
+#include "sylva/core/point_traits.hpp"
+#include "sylva/features/eigen_decomposition.hpp"
+#include "sylva/lie/so3.hpp"
+#include "sylva/registration/result.hpp"
+#include "sylva/spatial/detail/morton.hpp"
+#include "sylva/spatial/kd_tree.hpp"
+#include "sylva/spatial/knn_all.hpp"
+
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace sylva::registration::detail {
+
+using Points = std::vector<Eigen::Vector3d>;
+using Tree = spatial::KdTree<Points, float>;
+
+/// A checked copy of a point range relative to its centroid.
+struct CentredPoints {
+  Points p;                                          ///< point i − centre
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< in the range's frame
+};
+
+/// Copies a range relative to its centroid (the centroid itself summed relative to the
+/// first point, so UTM-sized coordinates keep their precision).
+/// @throws sylva::Error `<who>: <name> has N points; at least M are needed` or naming a
+///         point with a non-finite coordinate.
+template <class Range>
+CentredPoints centred_points(const char* who, const char* name, const Range& range, std::size_t min_points) {
+  static_assert(is_point_range_v<Range>, "sylva::registration: the input must be a point range (see sylva/core/point_traits.hpp)");
+  const std::size_t n = point_count(range);
+  if (n < min_points) fail(who, ": ", name, " has ", n, " point", n == 1 ? "" : "s", "; at least ", min_points, " are needed");
+  CentredPoints c;
+  c.p.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    c.p[i] = get_point(range, i);
+    if (!c.p[i].allFinite())
+      fail(who, ": ", name, " point ", i, " has a non-finite coordinate (", c.p[i].x(), ", ", c.p[i].y(), ", ", c.p[i].z(), ")");
+  }
+  const Eigen::Vector3d p0 = c.p[0];
+  Eigen::Vector3d s = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < n; ++i) s += c.p[i] - p0;
+  c.centre = p0 + s / static_cast<double>(n);
+  for (auto& q : c.p) q -= c.centre;
+  return c;
+}
+
+/// Reorders points in Morton order (cache-friendly nearest-neighbour queries).
+inline void morton_sort(Points& p) {
+  std::vector<float> packed(3 * p.size());
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (int d = 0; d < 3; ++d) packed[3 * i + static_cast<std::size_t>(d)] = static_cast<float>(p[i][d]);
+  const std::vector<std::uint32_t> order = spatial::detail::morton_order(packed.data(), p.size());
+  Points q(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) q[i] = p[order[i]];
+  p.swap(q);
+}
+
+/// RMS distance of the points from the origin (they are centred), m; ≥ 1e-3.
+inline double rms_radius(const Points& p) {
+  double s = 0.0;
+  for (const auto& q : p) s += q.squaredNorm();
+  return std::max(1e-3, std::sqrt(s / static_cast<double>(std::max<std::size_t>(1, p.size()))));
+}
+
+/// Local surface of a point: unit normal (zero when undefined) and the plane-like
+/// covariance U diag(1, 1, ε) Uᵀ of generalised ICP (Segal et al. 2009, §III.B).
+struct LocalSurfaces {
+  std::vector<Eigen::Vector3d> normals;   ///< smallest-eigenvalue eigenvector; zero if degenerate
+  std::vector<Eigen::Matrix3d> gicp_cov;  ///< U diag(1,1,ε) Uᵀ (the identity for degenerate points)
+};
+
+/// Covariances of the k nearest neighbours (self included) of every tree point, turned
+/// into normals and GICP covariances. Deterministic for any thread count.
+template <class Policy>
+LocalSurfaces local_surfaces(const Policy& policy, const Tree& tree, const Points& pts, int k, double epsilon) {
+  LocalSurfaces s;
+  const std::size_t n = pts.size();
+  s.normals.assign(n, Eigen::Vector3d::Zero());
+  s.gicp_cov.assign(n, Eigen::Matrix3d::Identity());
+  if (n == 0) return s;
+  spatial::KnnAllOptions ko;
+  ko.distances = false;
+  const auto nn = spatial::knn_all(policy, tree, static_cast<std::size_t>(std::max(1, k)), ko);
+  exec::parallel_for(
+      policy, n,
+      [&](std::size_t b, std::size_t e) {
+        for (std::size_t i = b; i < e; ++i) {
+          const std::uint32_t* row = nn.row(i);
+          Eigen::Vector3d m = Eigen::Vector3d::Zero();
+          for (std::size_t j = 0; j < nn.k; ++j) m += pts[row[j]] - pts[i];
+          m /= static_cast<double>(nn.k);
+          Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+          for (std::size_t j = 0; j < nn.k; ++j) {
+            const Eigen::Vector3d d = (pts[row[j]] - pts[i]) - m;
+            C.noalias() += d * d.transpose();
+          }
+          C /= static_cast<double>(nn.k);
+          const features::EigenDecomposition ed = features::eigen_decomposition(C);
+          const double sum = ed.values.sum();
+          if (nn.k >= 3 && sum > 0.0 && ed.values[1] > 1e-10 * sum) {
+            s.normals[i] = ed.vectors.col(2);
+            const Eigen::Vector3d diag(1.0, 1.0, epsilon);
+            s.gicp_cov[i] = ed.vectors * diag.asDiagonal() * ed.vectors.transpose();
+          }
+        }
+      },
+      512);
+  return s;
+}
+
+/// Nearest point of `tree` (over centred points) to p within d2_max (float metric of
+/// the tree); false when there is none.
+inline bool nearest_within(const Tree& tree, const Eigen::Vector3d& p, float d2_max, std::uint32_t& idx) {
+  float q[3];
+  const Eigen::Vector3d& a = tree.anchor();
+  for (int d = 0; d < 3; ++d) q[d] = static_cast<float>(p[d] - a[d]);
+  float d2 = 0.0f;
+  if (tree.knn_packed(q, 1, &idx, &d2) == 0) return false;
+  return d2 <= d2_max;
+}
+
+/// Fitness of T: share of source points with a target point within d_max, their RMS
+/// distance and count (into r.fitness, r.rmse_m, r.correspondences).
+template <class Policy>
+void cloud_fitness(const Policy& policy, const Points& src, const Points& tgt, const Tree& tree,
+                   const Eigen::Isometry3d& T, double d_max, RegistrationResult& r) {
+  const float d2_max = static_cast<float>(d_max * d_max);
+  struct Fit {
+    double d2 = 0.0;
+    std::size_t n = 0;
+  };
+  const Fit f = exec::parallel_reduce(
+      policy, src.size(), Fit{},
+      [&](std::size_t b, std::size_t e) {
+        Fit a;
+        for (std::size_t i = b; i < e; ++i) {
+          const Eigen::Vector3d p = T * src[i];
+          std::uint32_t j;
+          if (!nearest_within(tree, p, d2_max, j)) continue;
+          a.d2 += (p - tgt[j]).squaredNorm();
+          ++a.n;
+        }
+        return a;
+      },
+      [](Fit a, const Fit& b) {
+        a.d2 += b.d2;
+        a.n += b.n;
+        return a;
+      },
+      1024);
+  r.correspondences = f.n;
+  r.fitness = src.empty() ? 0.0 : static_cast<double>(f.n) / static_cast<double>(src.size());
+  r.rmse_m = f.n ? std::sqrt(f.d2 / static_cast<double>(f.n)) : 0.0;
+}
+
+/// Small update (ω, τ) applied on the left: T ← [exp(ω^), τ] · T.
+inline Eigen::Isometry3d left_update(const Eigen::Matrix<double, 6, 1>& delta, const Eigen::Isometry3d& T) {
+  const Eigen::Matrix3d dR = lie::so3_exp(Eigen::Vector3d(delta.head<3>()));
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  out.linear() = dR * T.linear();
+  out.translation() = dR * T.translation() + delta.tail<3>();
+  return out;
+}
+
+/// T in the centred frames: T' = Trans(−c_t) · T · Trans(c_s).
+inline Eigen::Isometry3d centre_transform(const Eigen::Isometry3d& T, const Eigen::Vector3d& c_s, const Eigen::Vector3d& c_t) {
+  Eigen::Isometry3d out = T;
+  out.translation() = T.translation() + T.linear() * c_s - c_t;
+  return out;
+}
+/// The inverse of centre_transform.
+inline Eigen::Isometry3d uncentre_transform(const Eigen::Isometry3d& Tc, const Eigen::Vector3d& c_s, const Eigen::Vector3d& c_t) {
+  Eigen::Isometry3d out = Tc;
+  out.translation() = Tc.translation() - Tc.linear() * c_s + c_t;
+  return out;
+}
+
+/// Rotation angle of R, rad.
+inline double rotation_angle(const Eigen::Matrix3d& R) {
+  return std::acos(std::clamp((R.trace() - 1.0) * 0.5, -1.0, 1.0));
+}
+
+/// Smallest over largest eigenvalue of a 6×6 normal matrix with its rotation block
+/// scaled by a length L (so both blocks have units of m²·weight): the conditioning
+/// test for a singular system.
+inline double normal_matrix_conditioning(const Eigen::Matrix<double, 6, 6>& H, double L) {
+  Eigen::Matrix<double, 6, 1> d;
+  d << 1.0 / L, 1.0 / L, 1.0 / L, 1.0, 1.0, 1.0;
+  const Eigen::Matrix<double, 6, 6> Hs = d.asDiagonal() * H * d.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(Hs, Eigen::EigenvaluesOnly);
+  const auto& ev = es.eigenvalues();
+  if (!(ev[5] > 0.0)) return 0.0;
+  return std::max(0.0, ev[0]) / ev[5];
+}
+
+}  // namespace sylva::registration::detail

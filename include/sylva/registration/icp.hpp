@@ -1,0 +1,462 @@
+#pragma once
+/// @file icp.hpp
+/// @brief Iterative closest point: point-to-point (Besl & McKay 1992), point-to-plane
+///        (Chen & Medioni 1992) and plane-to-plane / generalised ICP (Segal, Haehnel &
+///        Thrun 2009), with robust kernels, a correspondence-distance schedule and
+///        convergence on the transform change and on the cost change.
+///
+/// Each iteration pairs every transformed source point s' = T s with its nearest
+/// target point q (k-d tree) when |s' − q| ≤ d_max, and updates T:
+///  - point-to-point: the weighted closed-form rigid fit of the pairs (Kabsch/Umeyama,
+///    closed_form.hpp), i.e. argmin Σ w |R s' + t − q|²;
+///  - point-to-plane: one Gauss–Newton step on Σ w ((s' − q)·n_q)² with the target
+///    normal n_q (Low 2004 linearisation: residual r + (s'×n)·ω + n·τ);
+///  - plane-to-plane (GICP): one Gauss–Newton step on Σ w eᵀ (C_q + R C_s Rᵀ)⁻¹ e,
+///    e = s' − q, with C = U diag(1, 1, ε) Uᵀ from the k nearest neighbours of each
+///    point (Segal et al. 2009, eqs. 2 and §III.B).
+/// Updates act on the left, T ← [exp(ω^), τ]·T, in frames centred on each cloud's
+/// centroid (well conditioned; the result does not change when both clouds are
+/// translated by (5e5, 7e6, 300)). Robust kernels reweight each iteration (IRLS) on a
+/// residual in metres: |e| (point-to-point), e·n (point-to-plane), and
+/// sqrt(2ε eᵀMe) ≈ the plane distance (GICP).
+///
+/// A schedule of correspondence distances (e.g. {2, 1, 0.5, 0.25} m) runs each stage
+/// until it converges or reaches max_iterations, then continues with the next.
+///
+/// Parallelism: the correspondence search and the normal equations run under the
+/// execution policy in fixed blocks combined in block order, so the result is
+/// bit-identical for exec::seq and exec::par with any thread count. The target k-d
+/// tree, normals and covariances are built once (IcpTarget) and can be reused for
+/// many sources.
+
+#include "sylva/core/error.hpp"
+#include "sylva/core/exec.hpp"
+#include "sylva/core/point_traits.hpp"
+#include "sylva/core/progress.hpp"
+#include "sylva/registration/closed_form.hpp"
+#include "sylva/registration/detail/points.hpp"
+#include "sylva/registration/kernels.hpp"
+#include "sylva/registration/result.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace sylva::registration {
+
+/// The ICP variant.
+enum class IcpMethod {
+  point_to_point,  ///< Besl & McKay (1992)
+  point_to_plane,  ///< Chen & Medioni (1992); needs target normals
+  plane_to_plane,  ///< generalised ICP (Segal et al. 2009); needs covariances on both sides
+};
+
+/// "point_to_point", "point_to_plane", "plane_to_plane".
+inline const char* to_string(IcpMethod m) {
+  switch (m) {
+    case IcpMethod::point_to_point: return "point_to_point";
+    case IcpMethod::point_to_plane: return "point_to_plane";
+    case IcpMethod::plane_to_plane: return "plane_to_plane";
+  }
+  return "?";
+}
+
+/// Options of icp() / gicp().
+struct IcpOptions {
+  IcpMethod method = IcpMethod::point_to_plane;
+  /// Correspondence-distance schedule, m: one stage per entry, each run to convergence.
+  /// Start above the initial misalignment at the cloud's edge (initial translation
+  /// error + rotation error × radius) and end near 2–5 × the point spacing.
+  std::vector<double> max_distance_m = {1.0};
+  /// Most iterations per stage (30–50 are typical to convergence).
+  int max_iterations = 50;
+  /// Converged when an update moves less than this, m (and rotates less than below).
+  double translation_epsilon_m = 1e-4;
+  /// Converged when an update rotates less than this, rad (1e-5 rad = 0.5 mm at 50 m).
+  double rotation_epsilon_rad = 1e-5;
+  /// Also converged when the mean cost changes by less than this fraction between
+  /// iterations (0 disables).
+  double relative_cost_epsilon = 1e-6;
+  /// Robust kernel on the residual (m); none = least squares.
+  RobustKernel kernel;
+  /// Neighbours for normals / covariances (when icp() builds the target itself and for
+  /// the source covariances of GICP); 20 is the usual choice (Segal et al. use 20).
+  int neighbours = 20;
+  /// ε of the GICP covariances diag(1, 1, ε) (Segal et al. 2009: 0.001).
+  double gicp_epsilon = 1e-3;
+  /// The normal equations count as singular (→ converged = false) when the smallest
+  /// eigenvalue of the length-scaled 6×6 matrix is below this fraction of the largest.
+  double degeneracy_threshold = 1e-9;
+  /// Called after each iteration with the fraction of the iteration budget used.
+  ProgressFn progress;
+};
+
+/// Options of IcpTarget.
+struct IcpTargetOptions {
+  /// Compute normals and GICP covariances (needed by point-to-plane and GICP; false
+  /// builds only the k-d tree, enough for point-to-point).
+  bool surfaces = true;
+  int neighbours = 20;        ///< k of the local covariances
+  double gicp_epsilon = 1e-3; ///< ε of the GICP covariances
+};
+
+/// @brief The target side of ICP, prepared once: a centred copy of the points, their
+///        k-d tree, normals and GICP covariances. Reuse it to register many sources.
+/// Thread-safety: immutable after construction; concurrent registrations may share it.
+/// Memory: about 130 bytes per point with surfaces.
+class IcpTarget {
+public:
+  using Tree = detail::Tree;
+
+  /// @brief Prepares a target.
+  /// @param policy execution policy for the tree and the covariances
+  /// @param target ≥ 3 points, any point range (PointCloud: local frame); copied
+  /// @throws sylva::Error for fewer than 3 points, a non-finite coordinate (named), or
+  ///         neighbours < 3 with surfaces.
+  template <class Policy, class Range, class = std::enable_if_t<exec::is_policy_v<Policy>>>
+  IcpTarget(const Policy& policy, const Range& target, const IcpTargetOptions& options = {}) : options_(options) {
+    if (options.surfaces && options.neighbours < 3) fail("IcpTarget: neighbours must be >= 3, got ", options.neighbours);
+    if (options.surfaces && !(options.gicp_epsilon > 0.0 && options.gicp_epsilon <= 1.0))
+      fail("IcpTarget: gicp_epsilon must be in (0, 1], got ", options.gicp_epsilon);
+    auto c = detail::centred_points("IcpTarget", "target", target, 3);
+    centre_ = c.centre;
+    points_ = std::make_unique<detail::Points>(std::move(c.p));
+    tree_ = std::make_unique<Tree>(*points_);
+    if (options.surfaces) {
+      auto s = detail::local_surfaces(policy, *tree_, *points_, options.neighbours, options.gicp_epsilon);
+      normals_ = std::move(s.normals);
+      cov_ = std::move(s.gicp_cov);
+    }
+  }
+  /// Sequential construction.
+  template <class Range, class = std::enable_if_t<is_point_range_v<Range>>>
+  explicit IcpTarget(const Range& target, const IcpTargetOptions& options = {}) : IcpTarget(exec::seq{}, target, options) {}
+
+  std::size_t size() const { return points_->size(); }
+  /// Centroid of the target, in the target range's frame; points() are relative to it.
+  const Eigen::Vector3d& centre() const { return centre_; }
+  const detail::Points& points() const { return *points_; }
+  const Tree& tree() const { return *tree_; }
+  bool has_surfaces() const { return !normals_.empty(); }
+  /// Unit normals (zero where the neighbourhood is degenerate); empty without surfaces.
+  const std::vector<Eigen::Vector3d>& normals() const { return normals_; }
+  /// GICP covariances U diag(1, 1, ε) Uᵀ; empty without surfaces.
+  const std::vector<Eigen::Matrix3d>& covariances() const { return cov_; }
+  const IcpTargetOptions& options() const { return options_; }
+
+private:
+  IcpTargetOptions options_;
+  Eigen::Vector3d centre_ = Eigen::Vector3d::Zero();
+  std::unique_ptr<detail::Points> points_;
+  std::unique_ptr<Tree> tree_;
+  std::vector<Eigen::Vector3d> normals_;
+  std::vector<Eigen::Matrix3d> cov_;
+};
+
+namespace detail {
+
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+
+/// Per-block sums of one ICP iteration.
+struct IcpSums {
+  Mat6 H = Mat6::Zero();
+  Vec6 g = Vec6::Zero();
+  double cost = 0.0;  // Σ ρ(r)
+  double d2 = 0.0;    // Σ |s' − q|²
+  std::size_t n = 0;
+  IcpSums& operator+=(const IcpSums& o) {
+    H += o.H;
+    g += o.g;
+    cost += o.cost;
+    d2 += o.d2;
+    n += o.n;
+    return *this;
+  }
+};
+
+inline void check_icp_options(const char* who, const IcpOptions& o) {
+  if (o.max_distance_m.empty()) fail(who, ": max_distance_m (the distance schedule) is empty");
+  for (std::size_t i = 0; i < o.max_distance_m.size(); ++i)
+    if (!(o.max_distance_m[i] > 0.0) || !std::isfinite(o.max_distance_m[i]))
+      fail(who, ": max_distance_m[", i, "] must be finite and > 0, got ", o.max_distance_m[i]);
+  if (o.max_iterations < 1) fail(who, ": max_iterations must be >= 1, got ", o.max_iterations);
+  if (!(o.translation_epsilon_m >= 0.0) || !(o.rotation_epsilon_rad >= 0.0) || !(o.relative_cost_epsilon >= 0.0))
+    fail(who, ": convergence tolerances must be >= 0");
+  if (o.neighbours < 3) fail(who, ": neighbours must be >= 3, got ", o.neighbours);
+  if (!(o.gicp_epsilon > 0.0 && o.gicp_epsilon <= 1.0)) fail(who, ": gicp_epsilon must be in (0, 1], got ", o.gicp_epsilon);
+  if (!(o.degeneracy_threshold >= 0.0 && o.degeneracy_threshold < 1.0))
+    fail(who, ": degeneracy_threshold must be in [0, 1), got ", o.degeneracy_threshold);
+  o.kernel.check(who);
+}
+
+inline bool nearest_within(const IcpTarget& target, const Eigen::Vector3d& p, float d2_max, std::uint32_t& idx) {
+  return nearest_within(target.tree(), p, d2_max, idx);
+}
+
+template <class Policy>
+RegistrationResult run_icp(const Policy& policy, CentredPoints src, const IcpTarget& target, const IcpOptions& o,
+                           const Eigen::Isometry3d& T_init, const char* who) {
+  check_icp_options(who, o);
+  if (!T_init.matrix().allFinite()) fail(who, ": the initial transform has a non-finite entry");
+  const bool surfaces = o.method != IcpMethod::point_to_point;
+  if (surfaces && !target.has_surfaces())
+    fail(who, ": ", to_string(o.method), " needs target normals; build the IcpTarget with surfaces = true");
+  morton_sort(src.p);
+  const Points& S = src.p;
+  const double L = rms_radius(S);
+  const double eps = target.has_surfaces() ? target.options().gicp_epsilon : o.gicp_epsilon;
+
+  std::vector<Eigen::Matrix3d> src_cov;
+  if (o.method == IcpMethod::plane_to_plane) {
+    const Tree stree(S);
+    src_cov = local_surfaces(policy, stree, S, o.neighbours, eps).gicp_cov;
+  }
+
+  RegistrationResult r;
+  Eigen::Isometry3d T = centre_transform(T_init, src.centre, target.centre());
+  auto finish = [&](bool ok, std::string msg) {
+    r.converged = ok;
+    r.message = std::move(msg);
+    r.T_target_source = uncentre_transform(T, src.centre, target.centre());
+    cloud_fitness(policy, S, target.points(), target.tree(), T, o.max_distance_m.back(), r);
+    return r;
+  };
+  const std::size_t total = o.max_distance_m.size() * static_cast<std::size_t>(o.max_iterations);
+  Progress progress(o.progress, total);
+  const std::size_t min_pairs = o.method == IcpMethod::point_to_point ? 3 : 6;
+  const auto& TP = target.points();
+  const auto& TN = target.normals();
+  const auto& TC = target.covariances();
+
+  auto too_few = [&](std::size_t n, double d_max, std::size_t stage, int it) {
+    const std::string where = cat(" within ", d_max, " m (stage ", stage + 1, ", iteration ", it, ")");
+    if (n == 0) return cat("no correspondences: no source point has a target point", where);
+    return cat("too few correspondences: ", n, " source points have a target point", where, "; at least ", min_pairs,
+               " are needed");
+  };
+  bool converged = false;
+  std::string why;
+  int it_total = 0;
+  for (std::size_t stage = 0; stage < o.max_distance_m.size(); ++stage) {
+    const double d_max = o.max_distance_m[stage];
+    const float d2_max = static_cast<float>(d_max * d_max);
+    double prev_cost = -1.0;
+    converged = false;
+    for (int it = 0; it < o.max_iterations; ++it) {
+      ++it_total;
+      IterationRecord rec;
+      rec.iteration = it_total;
+      rec.stage = static_cast<int>(stage);
+      rec.max_distance_m = d_max;
+      const Eigen::Matrix3d R = T.linear();
+      Eigen::Isometry3d T_next = T;
+
+      if (o.method == IcpMethod::point_to_point) {
+        // pairs in source order (deterministic), then the weighted closed-form fit
+        std::vector<Eigen::Vector3d> ps(S.size()), pt(S.size());
+        std::vector<double> w(S.size(), -1.0);
+        exec::parallel_for(
+            policy, S.size(),
+            [&](std::size_t b, std::size_t e) {
+              for (std::size_t i = b; i < e; ++i) {
+                const Eigen::Vector3d p = T * S[i];
+                std::uint32_t j;
+                if (!nearest_within(target, p, d2_max, j)) continue;
+                ps[i] = p;
+                pt[i] = TP[j];
+                w[i] = o.kernel.weight((p - TP[j]).norm());
+              }
+            },
+            1024);
+        std::vector<Eigen::Vector3d> cs, ct;
+        std::vector<double> cw;
+        double cost = 0.0, d2 = 0.0;
+        for (std::size_t i = 0; i < S.size(); ++i) {
+          if (w[i] < 0.0) continue;
+          const double d = (ps[i] - pt[i]).norm();
+          cost += o.kernel.cost(d);
+          d2 += d * d;
+          cs.push_back(ps[i]);
+          ct.push_back(pt[i]);
+          cw.push_back(w[i]);
+        }
+        rec.correspondences = cs.size();
+        if (cs.size() < min_pairs) {
+          r.history.push_back(rec);
+          r.iterations = it_total;
+          return finish(false, too_few(cs.size(), d_max, stage, it_total));
+        }
+        rec.cost = cost / static_cast<double>(cs.size());
+        rec.rmse_m = std::sqrt(d2 / static_cast<double>(cs.size()));
+        try {
+          const RigidFit fit = fit_rigid(cs, ct, cw);
+          T_next = fit.T_target_source * T;
+        } catch (const Error& e) {
+          r.history.push_back(rec);
+          r.iterations = it_total;
+          return finish(false, cat("the point-to-point step failed at iteration ", it_total, ": ", e.what()));
+        }
+      } else {
+        const IcpSums sums = exec::parallel_reduce(
+            policy, S.size(), IcpSums{},
+            [&](std::size_t b, std::size_t e) {
+              IcpSums a;
+              Eigen::Matrix<double, 3, 6> J;
+              J.rightCols<3>().setIdentity();
+              for (std::size_t i = b; i < e; ++i) {
+                const Eigen::Vector3d p = T * S[i];
+                std::uint32_t j;
+                if (!nearest_within(target, p, d2_max, j)) continue;
+                const Eigen::Vector3d d = p - TP[j];
+                if (o.method == IcpMethod::point_to_plane) {
+                  const Eigen::Vector3d& n = TN[j];
+                  if (n.x() == 0.0 && n.y() == 0.0 && n.z() == 0.0) continue;
+                  const double res = n.dot(d);
+                  const double w = o.kernel.weight(res);
+                  Vec6 Jr;
+                  Jr.head<3>() = p.cross(n);
+                  Jr.tail<3>() = n;
+                  a.H.noalias() += (w * Jr) * Jr.transpose();
+                  a.g.noalias() += (w * res) * Jr;
+                  a.cost += o.kernel.cost(res);
+                } else {
+                  const Eigen::Matrix3d C = TC[j] + R * src_cov[i] * R.transpose();
+                  const Eigen::Matrix3d M = C.inverse();
+                  const Eigen::Vector3d Md = M * d;
+                  const double m2 = d.dot(Md);
+                  const double res = std::sqrt(std::max(0.0, 2.0 * eps * m2));
+                  const double w = o.kernel.weight(res);
+                  J.leftCols<3>() = -lie::hat(p);  // ∂(exp(ω)p + τ)/∂ω = −p^
+                  const Eigen::Matrix<double, 3, 6> MJ = M * J;
+                  a.H.noalias() += w * (J.transpose() * MJ);
+                  a.g.noalias() += w * (J.transpose() * Md);
+                  a.cost += o.kernel.cost(res);
+                }
+                a.d2 += d.squaredNorm();
+                ++a.n;
+              }
+              return a;
+            },
+            [](IcpSums a, const IcpSums& b) { return a += b; }, 1024);
+        rec.correspondences = sums.n;
+        if (sums.n < min_pairs) {
+          r.history.push_back(rec);
+          r.iterations = it_total;
+          return finish(false, too_few(sums.n, d_max, stage, it_total));
+        }
+        rec.cost = sums.cost / static_cast<double>(sums.n);
+        rec.rmse_m = std::sqrt(sums.d2 / static_cast<double>(sums.n));
+        const double cond = normal_matrix_conditioning(sums.H, L);
+        if (!(cond > o.degeneracy_threshold)) {
+          r.history.push_back(rec);
+          r.iterations = it_total;
+          return finish(false, cat("the normal equations are singular at iteration ", it_total, " (eigenvalue ratio ",
+                                   cond, " <= ", o.degeneracy_threshold,
+                                   "): the correspondences do not constrain all six degrees of freedom "
+                                   "(e.g. a single plane or a line)"));
+        }
+        const Vec6 delta = sums.H.ldlt().solve(-sums.g);
+        if (!delta.allFinite()) {
+          r.history.push_back(rec);
+          r.iterations = it_total;
+          return finish(false, cat("the normal equations could not be solved at iteration ", it_total));
+        }
+        T_next = left_update(delta, T);
+      }
+      const Eigen::Isometry3d step = T_next * T.inverse();
+      rec.step_translation_m = step.translation().norm();
+      rec.step_rotation_rad = rotation_angle(step.linear());
+      T = T_next;
+      r.history.push_back(rec);
+      progress.step();
+      const bool small_step = rec.step_translation_m < o.translation_epsilon_m && rec.step_rotation_rad < o.rotation_epsilon_rad;
+      const bool flat_cost = prev_cost >= 0.0 && o.relative_cost_epsilon > 0.0 &&
+                             std::abs(prev_cost - rec.cost) <= o.relative_cost_epsilon * std::max(prev_cost, 1e-300);
+      prev_cost = rec.cost;
+      if (small_step || flat_cost) {
+        converged = true;
+        why = small_step ? "transform change below tolerance" : "relative cost change below tolerance";
+        break;
+      }
+    }
+    // stages other than the last may end at max_iterations and hand on their estimate
+  }
+  r.iterations = it_total;
+  if (converged)
+    return finish(true, cat("converged (", why, ") after ", it_total, " iterations, final distance ",
+                            o.max_distance_m.back(), " m"));
+  return finish(false, cat("not converged: ", o.max_iterations, " iterations in the last stage (",
+                           o.max_distance_m.back(), " m) without meeting the tolerances"));
+}
+
+}  // namespace detail
+
+/// @brief Registers `source` to a prepared target with ICP.
+/// @param policy exec::seq or exec::par{threads}; the result is bit-identical for both
+/// @param source ≥ 3 points, any point range (PointCloud: local frame)
+/// @param target the prepared target (with surfaces for point-to-plane and GICP)
+/// @param options method, distance schedule, tolerances, kernel
+/// @param T_init initial guess of T_target_source (source frame → target frame)
+/// @return the transform, converged flag and message, fitness (share of source points
+///         within the last distance of the schedule), RMSE and per-iteration history.
+///         No correspondences, a singular normal system or a failed step give
+///         converged = false with the reason, and the last estimate.
+/// @throws sylva::Error for fewer than 3 source points, non-finite input, invalid
+///         options, or a target without surfaces for point-to-plane / GICP.
+/// Complexity: O(iterations × n log m). Thread-safety: reentrant; the target may be shared.
+/// References: Besl & McKay (1992) IEEE PAMI 14(2); Chen & Medioni (1992) Image Vis.
+/// Comput. 10(3); Segal, Haehnel & Thrun (2009) RSS, eq. 2.
+template <class Policy, class SourceRange, class = std::enable_if_t<exec::is_policy_v<Policy>>>
+RegistrationResult icp(const Policy& policy, const SourceRange& source, const IcpTarget& target,
+                       const IcpOptions& options = {}, const Eigen::Isometry3d& T_init = Eigen::Isometry3d::Identity()) {
+  return detail::run_icp(policy, detail::centred_points("icp", "source", source, 3), target, options, T_init, "icp");
+}
+
+/// @brief ICP with the target given as a point range (prepared internally; the surfaces
+///        only when the method needs them).
+template <class Policy, class SourceRange, class TargetRange,
+          class = std::enable_if_t<exec::is_policy_v<Policy> && is_point_range_v<TargetRange>>>
+RegistrationResult icp(const Policy& policy, const SourceRange& source, const TargetRange& target,
+                       const IcpOptions& options = {}, const Eigen::Isometry3d& T_init = Eigen::Isometry3d::Identity()) {
+  detail::check_icp_options("icp", options);
+  auto src = detail::centred_points("icp", "source", source, 3);
+  IcpTargetOptions to;
+  to.surfaces = options.method != IcpMethod::point_to_point;
+  to.neighbours = options.neighbours;
+  to.gicp_epsilon = options.gicp_epsilon;
+  const IcpTarget prepared(policy, target, to);
+  return detail::run_icp(policy, std::move(src), prepared, options, T_init, "icp");
+}
+
+/// Sequential icp().
+template <class SourceRange, class Target, class = std::enable_if_t<!exec::is_policy_v<SourceRange>>>
+RegistrationResult icp(const SourceRange& source, const Target& target, const IcpOptions& options = {},
+                       const Eigen::Isometry3d& T_init = Eigen::Isometry3d::Identity()) {
+  return icp(exec::seq{}, source, target, options, T_init);
+}
+
+/// @brief Generalised ICP (plane-to-plane, Segal et al. 2009): icp() with
+///        options.method = plane_to_plane.
+template <class Policy, class SourceRange, class Target, class = std::enable_if_t<exec::is_policy_v<Policy>>>
+RegistrationResult gicp(const Policy& policy, const SourceRange& source, const Target& target, IcpOptions options = {},
+                        const Eigen::Isometry3d& T_init = Eigen::Isometry3d::Identity()) {
+  options.method = IcpMethod::plane_to_plane;
+  return icp(policy, source, target, options, T_init);
+}
+
+/// Sequential gicp().
+template <class SourceRange, class Target, class = std::enable_if_t<!exec::is_policy_v<SourceRange>>>
+RegistrationResult gicp(const SourceRange& source, const Target& target, IcpOptions options = {},
+                        const Eigen::Isometry3d& T_init = Eigen::Isometry3d::Identity()) {
+  return gicp(exec::seq{}, source, target, std::move(options), T_init);
+}
+
+}  // namespace sylva::registration
