@@ -300,6 +300,42 @@ std::vector<Eigen::Vector3d> checked_points(const Range& points, const char* who
   return p;
 }
 
+/// The untiled path in one read of the range: non-finite and collinearity checks,
+/// bounding box, and the engine's arrays (coordinates relative to the anchor).
+template <class Range>
+TinWork checked_work(const Range& points, const std::optional<Eigen::Vector2d>& anchor_opt, bool canopy,
+                     Eigen::Vector2d& anchor) {
+  const std::size_t n = point_count(points);
+  if (n >= std::numeric_limits<std::uint32_t>::max())
+    fail("tin_densify: ", n, " points; at most ", std::numeric_limits<std::uint32_t>::max() - 1,
+         " per call (use tiles through the streaming driver)");
+  TinWork w;
+  w.x.resize(n);
+  w.y.resize(n);
+  w.z.resize(n);
+  w.key.resize(n);
+  CollinearityTracker line;
+  Box2d box;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d q = get_point(points, i);
+    if (!q.allFinite())
+      fail("tin_densify: point ", i, " has a non-finite coordinate (", q.x(), ", ", q.y(), ", ", q.z(), ")");
+    line.add(q.x(), q.y());
+    box.extend(Eigen::Vector2d(q.x(), q.y()));
+    w.x[i] = q.x();
+    w.y[i] = q.y();
+    w.z[i] = canopy ? -q.z() : q.z();
+    w.key[i] = i;
+  }
+  line.check("tin_densify", n);
+  anchor = anchor_opt ? *anchor_opt : box.min;
+  for (std::size_t i = 0; i < n; ++i) {
+    w.x[i] -= anchor.x();
+    w.y[i] -= anchor.y();
+  }
+  return w;
+}
+
 inline TinWork make_work(const std::vector<Eigen::Vector3d>& p, const std::vector<std::uint32_t>* subset,
                          const Eigen::Vector2d& anchor, bool canopy) {
   TinWork w;
@@ -345,21 +381,15 @@ inline TinWork make_work(const std::vector<Eigen::Vector3d>& p, const std::vecto
 template <class Policy, class Range, std::enable_if_t<exec::is_policy_v<Policy>, int> = 0>
 TinDensifyResult tin_densify(const Policy& policy, const Range& points, const TinDensifyOptions& options = {}) {
   const detail::TinParams params = detail::make_tin_params(options);
-  const std::vector<Eigen::Vector3d> p = detail::checked_points(points, "tin_densify");
   TinDensifyResult res;
-  const std::size_t n = p.size();
-  res.surface.assign(n, 0);
-  if (n == 0) {
-    res.tile_count = 0;
-    return res;
-  }
   const bool canopy = options.mode == SurfaceMode::canopy;
-  Box2d box;
-  for (const auto& q : p) box.extend(Eigen::Vector2d(q.x(), q.y()));
-  const Eigen::Vector2d anchor = options.grid_anchor ? *options.grid_anchor : box.min;
-
   if (!(options.tile_size_m > 0.0)) {
-    const detail::TinWork w = detail::make_work(p, nullptr, anchor, canopy);
+    Eigen::Vector2d anchor;
+    const detail::TinWork w = detail::checked_work(points, options.grid_anchor, canopy, anchor);
+    if (w.size() == 0) {
+      res.tile_count = 0;
+      return res;
+    }
     detail::TinEngine engine(w, params);
     detail::TinEngineResult r = engine.run(policy, options.progress, options.keep_tin);
     res.surface = std::move(r.accepted);
@@ -377,6 +407,16 @@ TinDensifyResult tin_densify(const Policy& policy, const Range& points, const Ti
     }
   } else {
     // ---------------------------------------------------------------- tiled
+    const std::vector<Eigen::Vector3d> p = detail::checked_points(points, "tin_densify");
+    const std::size_t n = p.size();
+    res.surface.assign(n, 0);
+    if (n == 0) {
+      res.tile_count = 0;
+      return res;
+    }
+    Box2d box;
+    for (const auto& q : p) box.extend(Eigen::Vector2d(q.x(), q.y()));
+    const Eigen::Vector2d anchor = options.grid_anchor ? *options.grid_anchor : box.min;
     const detail::TilePlan plan =
         detail::make_tile_plan(box, anchor, options.seed_cell_m, options.tile_size_m, options.tile_buffer_m);
     const TileGrid& grid = plan.grid;

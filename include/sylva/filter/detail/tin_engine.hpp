@@ -130,7 +130,7 @@ public:
 #else
 #define SYLVA_TIN_LAP(name) do {} while (0)
 #endif
-    bucket();
+    bucket(policy);
     SYLVA_TIN_LAP("bucket");
     report(0.05);
     choose_seeds();
@@ -300,7 +300,8 @@ private:
 
   // ------------------------------------------------------------ steps
   /// Step 1: Morton-ordered cells of the fine grid; candidates.
-  void bucket() {
+  template <class Policy>
+  void bucket(const Policy& policy) {
     double xmin = std::numeric_limits<double>::infinity(), ymin = xmin, xmax = -xmin, ymax = -xmin;
     for (std::size_t i = 0; i < m_; ++i) {
       xmin = std::min(xmin, w_.x[i]);
@@ -330,18 +331,23 @@ private:
       fail("tin_densify: the extent (", xmax - xmin, " x ", ymax - ymin, " m) is too large for a grid cell of ", g,
            " m; raise thin_cell_m");
     order_.resize(m_);
-    for (std::size_t i = 0; i < m_; ++i) {
-      const auto u = static_cast<std::uint32_t>(std::floor(w_.x[i] / g) - gx0_);
-      const auto v = static_cast<std::uint32_t>(std::floor(w_.y[i] / g) - gy0_);
-      order_[i] = {morton2(u, v), static_cast<std::uint32_t>(i)};
-    }
+    const double inv_g = 1.0 / g;
+    exec::parallel_for(policy, m_, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) {
+        const auto u = static_cast<std::uint32_t>(std::floor(w_.x[i] * inv_g) - gx0_);
+        const auto v = static_cast<std::uint32_t>(std::floor(w_.y[i] * inv_g) - gy0_);
+        order_[i] = {morton2(u, v), static_cast<std::uint32_t>(i)};
+      }
+    }, 1u << 15);
     radix_sort(order_);
     // from here on a point is addressed by its position in Morton order (cache-friendly)
     pt_.resize(m_);
-    for (std::size_t k = 0; k < m_; ++k) {
-      const std::uint32_t i = order_[k].index;
-      pt_[k] = {w_.x[i], w_.y[i], w_.z[i], w_.key[i]};
-    }
+    exec::parallel_for(policy, m_, [&](std::size_t b, std::size_t e) {
+      for (std::size_t k = b; k < e; ++k) {
+        const std::uint32_t i = order_[k].index;
+        pt_[k] = {w_.x[i], w_.y[i], w_.z[i], w_.key[i]};
+      }
+    }, 1u << 15);
     // runs of equal keys are cells
     cell_key_.clear();
     cell_begin_.clear();
@@ -374,7 +380,7 @@ private:
   bool supported(std::uint32_t i) const {
     const double r = p_.seed_outlier_radius_m;
     const int k = static_cast<int>(std::ceil(r / g_));
-    const double ui = std::floor(pt_[i].x / g_) - gx0_, vi = std::floor(pt_[i].y / g_) - gy0_;
+    const double ui = std::floor(pt_[i].x * (1.0 / g_)) - gx0_, vi = std::floor(pt_[i].y * (1.0 / g_)) - gy0_;
     const bool thin = p_.thin_cell_m > 0.0;
     for (int dv = -k; dv <= k; ++dv)
       for (int du = -k; du <= k; ++du) {
