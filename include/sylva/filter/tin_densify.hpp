@@ -80,6 +80,10 @@ struct TinDensifyOptions {
   /// lowest point of each cell enters the TIN; the others are labelled by the same
   /// test against the final TIN. Keeps the TIN at one vertex per cell: 0.5 m suits
   /// dense ULS/ALS; it changes little for data sparser than one point per cell.
+  /// Without thinning on dense data (tens of points/m²) the TIN grows centimetre
+  /// facets and creeps up stems and shrubs in iteration_tolerance_m steps (measured:
+  /// 13 % total error instead of 0.4 % on the simulated forest); set min_edge_m
+  /// (e.g. 0.5 m) or iteration_tolerance_m = 0 then.
   double thin_cell_m = 0.5;
   /// Facets whose edges are all shorter than this are not densified further, m
   /// (>= 0; 0 = off). TerraScan's "edge length".
@@ -370,9 +374,15 @@ inline TinWork make_work(const std::vector<Eigen::Vector3d>& p, const std::vecto
 ///
 /// Tiled runs (tile_size_m > 0) process each tile with its buffer independently and
 /// label only its core points; with the buffer rounded to whole seed cells the labels
-/// agree with the untiled run except near facets that reach beyond the buffer
-/// (measured agreement on simulated forest and ISPRS data: see the tests). A tile
-/// with no points is skipped (counted in empty_tiles).
+/// agree with the untiled run except near facets that reach beyond the buffer.
+/// Measured (tests/filter): simulated forest, 20 m tiles, 10 m buffer: 99.998 %
+/// identical labels; ISPRS samp11/samp12, 80 m tiles, 20 m buffer: 99.79 / 99.36 %,
+/// 60 m buffer: identical / 1 point of 52119 differs. A tile with no points is
+/// skipped (counted in empty_tiles).
+///
+/// Measured accuracy with the defaults: ISPRS samp11 Type I 12.7 %, Type II 7.2 %,
+/// total 10.4 % (Axelsson: 10.76 %); samp12 2.4 / 3.6 / 3.0 % (Axelsson: 3.25 %);
+/// simulated forest ULS 0.3–0.4 % total (tests/filter, tests/bench).
 ///
 /// Complexity: O(n) bucketing + O(c log c) expected for the TIN of c candidates over
 /// a few rounds + O(n) point location (hinted walks) for the final labels.
