@@ -208,7 +208,8 @@ TEST_CASE("coarse_morton_order is a permutation grouping points by cell, input o
   auto cell = [&](std::uint32_t i) {
     std::uint64_t c[3];
     for (int d = 0; d < 3; ++d) {
-      const double q = (xyz[3 * i + static_cast<std::size_t>(d)] - lo[d]) * 8.0 / (hi[d] - lo[d]);
+      // same expression (and rounding) as the implementation: (x - lo) * (levels / span)
+      const double q = (xyz[3 * i + static_cast<std::size_t>(d)] - lo[d]) * (8.0 / (hi[d] - lo[d]));
       c[d] = std::min<std::uint64_t>(7, static_cast<std::uint64_t>(std::max(0.0, q)));
     }
     return spatial::detail::morton3(c[0], c[1], c[2]);
