@@ -2,9 +2,11 @@
 // maximal cliques of the consistency graph, six pose strategies).
 #include "common/cli.hpp"
 
+#include "sylva/graph/cloud_tree_tops.hpp"
 #include "sylva/graph/tree_registration.hpp"
 #include "sylva/graph/tree_tops_io.hpp"
 #include "sylva/io/detail/atomic_file.hpp"
+#include "sylva/io/io.hpp"
 #include "sylva/report/json.hpp"
 
 #include <algorithm>
@@ -16,11 +18,13 @@
 namespace {
 
 const char* usage =
-    "usage: sylva-treereg MACHINE.csv MAP.csv [--init T0.txt] --out T.txt [options]\n"
+    "usage: sylva-treereg MACHINE MAP [--init T0.txt] --out T.txt [options]\n"
     "\n"
     "Registers the machine's tree tops to the map's by the consistency graph of candidate\n"
-    "matches and its largest maximal cliques. Inputs are tree-top lists: CSV with a header\n"
-    "line 'x,y,z[,height]' (m). T.txt gets the 4x4 matrix (row-major, 4 lines) mapping\n"
+    "matches and its largest maximal cliques. MACHINE and MAP are tree-top lists (CSV with\n"
+    "a header line 'x,y,z[,height]', m) or point clouds (.las, .ply): for a cloud the\n"
+    "ground is removed (LAS class 2, else a morphological filter), a CHM is built and its\n"
+    "local maxima are the tree tops. T.txt gets the 4x4 matrix (row-major, 4 lines) mapping\n"
     "MACHINE coordinates into MAP's frame; --init gives the initial guess (GNSS + heading)\n"
     "in the same format (default: identity).\n"
     "  --strategy S      largest | intersection | union | fusion | min-rmse | max-score\n"
@@ -31,10 +35,15 @@ const char* usage =
     "  --epsilon-ij E    inter-tree height-difference threshold, m (0.35; <0 = off)\n"
     "  --epsilon-h E     tree-height threshold of a candidate, m (1.0; <0 = off)\n"
     "  --top-k K         K largest cliques for intersection/union and the report (5)\n"
-    "  --hypotheses H    cliques turned into poses by fusion/min-rmse (10)\n"
+    "  --hypotheses H    cliques turned into poses by fusion/min-rmse (20)\n"
     "  --roi R           use only machine tops within R m of the machine origin (0 = all)\n"
     "  --refine N        N re-matching + refit steps over all tops after the strategy (0)\n"
-    "  --matches M.csv   write the matches behind the pose (machine,map: 0-based rows)\n"
+    "  --matches M.csv   write the matches behind the pose (machine,map: 0-based rows of\n"
+    "                    the tree-top lists)\n"
+    "  --chm-cell C      CHM cell of a cloud input, m (0.5)\n"
+    "  --min-height H    lowest tree top detected in a cloud, m (2)\n"
+    "  --tops-out PREFIX write the tops detected in cloud inputs to PREFIX_machine.csv /\n"
+    "                    PREFIX_map.csv\n"
     "  --json FILE       report: success, message, T_map_machine, matches, rmse, graph sizes\n"
     "  --threads N, --quiet\n"
     "Exit code 1 with 'no registration: <reason>' when no pose can be determined (fewer\n"
@@ -46,11 +55,13 @@ bool is_cloud(const std::string& path) {
   return ext == ".las" || ext == ".laz" || ext == ".ply";
 }
 
-sylva::graph::TreeTops read_tops(const std::string& path) {
-  if (is_cloud(path))
-    sylva::fail(path, ": point clouds are not accepted yet (tree-top detection, raster::local_maxima, is not in this "
-                "build); give a tree-top CSV with header x,y,z[,height]");
-  return sylva::graph::read_tree_tops_csv(path);
+sylva::graph::TreeTops read_tops(const std::string& path, const sylva::graph::CloudTreeTopOptions& o,
+                                 const sylva::exec::par& policy, const std::string& save_as) {
+  if (!is_cloud(path)) return sylva::graph::read_tree_tops_csv(path);
+  const sylva::PointCloud cloud = sylva::io::read(path);
+  auto r = sylva::graph::tree_tops_from_cloud(policy, cloud, o);
+  if (!save_as.empty()) sylva::graph::write_tree_tops_csv(save_as, r.tops);
+  return std::move(r.tops);
 }
 
 sylva::report::Json matrix_json(const Eigen::Isometry3d& T) {
@@ -73,7 +84,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     args.allow({"init", "out", "strategy", "radius", "epsilon", "alpha", "epsilon-ij", "epsilon-h", "top-k", "hypotheses",
-                "roi", "refine", "matches"});
+                "roi", "refine", "matches", "chm-cell", "min-height", "tops-out"});
     if (args.positional().size() != 2) throw sylva::cli::UsageError("expected MACHINE and MAP");
     if (!args.has("out") && !args.has("json")) throw sylva::cli::UsageError("give --out T.txt (and/or --json)");
     sylva::graph::TreeRegistrationOptions o;
@@ -101,8 +112,13 @@ int main(int argc, char** argv) {
     sylva::StderrProgress log("sylva-treereg", args.quiet());
 
     const std::string machine_path = args.positional()[0], map_path = args.positional()[1];
-    const auto machine = read_tops(machine_path);
-    const auto map = read_tops(map_path);
+    sylva::graph::CloudTreeTopOptions co;
+    co.chm_cell_m = args.number("chm-cell", co.chm_cell_m);
+    co.tops.min_height_m = args.number("min-height", co.tops.min_height_m);
+    if (!(co.chm_cell_m > 0)) throw sylva::cli::UsageError("--chm-cell must be > 0");
+    const std::string prefix = args.get("tops-out", "");
+    const auto machine = read_tops(machine_path, co, policy, prefix.empty() ? "" : prefix + "_machine.csv");
+    const auto map = read_tops(map_path, co, policy, prefix.empty() ? "" : prefix + "_map.csv");
     const Eigen::Isometry3d T0 = args.has("init") ? sylva::graph::read_transform(args.get("init")) : Eigen::Isometry3d::Identity();
     log.message(sylva::cat(machine_path, ": ", machine.size(), " tree tops; ", map_path, ": ", map.size(), " tree tops"));
 

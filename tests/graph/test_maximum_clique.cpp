@@ -63,8 +63,9 @@ TEST_CASE("maximum clique sizes equal the known optimum on DIMACS instances") {
     if (!verified.empty()) omega[name] = std::stoul(verified);
   }
   CHECK(omega.size() == 34);
-  // the fast part of the set (the hard brock400_*, sanr200_0.9, ... run in the benchmark)
-  const char* fast[] = {"brock200_2", "brock200_3", "brock200_4", "c-fat200-1", "c-fat200-2", "c-fat200-5", "C125.9",
+  // the fast part of the set, 28 of the 34 proven ones (brock400_*, san200_0.9_3 and
+  // sanr200_0.9 take seconds: they run in the benchmark)
+  const char* fast[] = {"brock200_1", "gen200_p0.9_44", "p_hat300-3", "brock200_2", "brock200_3", "brock200_4", "c-fat200-1", "c-fat200-2", "c-fat200-5", "C125.9",
                         "gen200_p0.9_55", "hamming6-2", "hamming6-4", "hamming8-2", "hamming8-4", "johnson16-2-4",
                         "johnson8-2-4", "johnson8-4-4", "keller4", "MANN_a27", "MANN_a9", "p_hat300-1", "p_hat300-2",
                         "san200_0.7_1", "san200_0.7_2", "san200_0.9_1", "san200_0.9_2", "sanr200_0.7"};

@@ -2,7 +2,10 @@
 
 #include "sylva/graph/tree_registration_experiment.hpp"
 #include "sylva/graph/tree_tops_io.hpp"
+#include "sylva/io/io.hpp"
 #include "sylva/report/json.hpp"
+
+#include "graph/synthetic_forest.hpp"
 
 #include <doctest/doctest.h>
 
@@ -148,4 +151,40 @@ TEST_CASE("sylva-treereg-eval writes the CSV, the summary and the SVG box plots"
   CHECK(Json::parse(read_file(tmp("eval.json"))).at("records").number() == 2 * 6);
   const auto bad = run_command(tool("sylva-treereg-eval") + " --out " + dir + " --shares 0,1.5");
   CHECK(bad.exit_code == 2);
+}
+
+TEST_CASE("sylva-treereg on LAS clouds: ground removal, CHM tree tops, registration") {
+  const auto f = sylva::test::synthetic_forest(80.0, 5);
+  // the machine sees the points within 22 m of the stand centre, in its own frame
+  const Eigen::Vector3d centre(40, 40, 0);
+  Eigen::Isometry3d T_map_machine = Eigen::Isometry3d::Identity();
+  T_map_machine.linear() = Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T_map_machine.translation() = centre + Eigen::Vector3d(0, 0, 100);
+  const Eigen::Isometry3d T_machine_map = T_map_machine.inverse();
+  PointCloud machine;
+  machine.add<std::uint8_t>("classification");
+  std::vector<std::uint8_t> cls;
+  const auto& all_cls = f.cloud.get<std::uint8_t>("classification");
+  for (std::size_t i = 0; i < f.cloud.size(); ++i) {
+    const Eigen::Vector3d p = f.cloud.world(i);
+    if ((p - centre).head<2>().norm() > 22.0) continue;
+    machine.push_back_world(T_machine_map * p);
+    cls.push_back(all_cls[i]);
+  }
+  machine.get<std::uint8_t>("classification") = cls;
+  io::write(tmp("machine.las"), machine);
+  io::write(tmp("map.las"), f.cloud);
+  const Eigen::Isometry3d T0 = Eigen::Translation3d(2.5, -1.5, 0.0) * T_map_machine *
+                               Eigen::AngleAxisd(5.0 * 3.14159265358979 / 180, Eigen::Vector3d::UnitZ());
+  graph::write_transform(tmp("T0las.txt"), T0);
+  const auto r = run_command(tool("sylva-treereg") + " " + tmp("machine.las") + " " + tmp("map.las") + " --init " +
+                             tmp("T0las.txt") + " --out " + tmp("Tlas.txt") + " --tops-out " + tmp("las") +
+                             " --json " + tmp("las.json") + " --quiet");
+  REQUIRE_MESSAGE(r.exit_code == 0, r.output);
+  const auto e = graph::pose_error(graph::read_transform(tmp("Tlas.txt")), T_map_machine);
+  CHECK(e.translation_m < 0.1);
+  CHECK(e.rotation_deg < 0.5);
+  const auto tops = graph::read_tree_tops_csv(tmp("las_map.csv"));
+  CHECK(tops.size() >= f.truth.size() * 9 / 10);
+  CHECK(Json::parse(read_file(tmp("las.json"))).at("largest_clique").number() >= 10);
 }

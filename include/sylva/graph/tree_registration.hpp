@@ -117,15 +117,19 @@ struct TreeRegistrationOptions {
   /// reported (the study measures match precision over the five largest).
   std::size_t top_k = 5;
   /// Cliques (the largest ones) turned into pose hypotheses by fusion / min-rmse.
-  std::size_t hypotheses = 10;
+  std::size_t hypotheses = 20;
   /// Cap of each nearest-neighbour distance in the matching RMSE, m (≈ 2 × the
   /// tree-top position error).
   double match_truncation_m = 1.5;
-  /// Hypothesis fusing first keeps the hypotheses within this translation (m) and
-  /// rotation (rad) of the best-supported one, then averages them: a wrong clique
-  /// must not pull the mean. (Our addition; the study fuses all.)
-  double fusion_gate_m = 1.5;
-  double fusion_gate_rad = 0.05;
+  /// A clique whose own rigid fit leaves an RMS residual above this (m) is no pose
+  /// hypothesis: pairwise-consistent distances also hold for a mirror image of the
+  /// pattern, which no rotation matches. ≈ ε. (Our addition.)
+  double max_clique_fit_rmse_m = 0.65;
+  /// Hypothesis fusing first keeps the hypotheses that move the machine tops by at
+  /// most this RMS distance (m) from where the best-supported hypothesis puts them,
+  /// then averages those: a wrong clique must not pull the mean. (Our addition; the
+  /// study fuses all.) About the tree-top position error.
+  double fusion_gate_m = 1.0;
   /// Max score keeps this share (≥ 3 matches) of the largest clique's matches, those
   /// with the highest summed edge weights Σ_j M_ij.
   double max_score_keep = 0.5;
@@ -175,10 +179,6 @@ struct TreeRegContext {
   std::vector<double> hs, ht;
   Eigen::Vector3d c_s, c_t;
 };
-
-inline bool rotation_close(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B, double rad) {
-  return lie::so3_log(Eigen::Matrix3d(A * B.transpose())).norm() <= rad;
-}
 
 }  // namespace detail
 
@@ -295,6 +295,7 @@ TreeRegistrationResult register_tree_tops(const Policy& policy, const TreeTops& 
     }
     try {
       const auto f = registration::fit_rigid(s, t);
+      if (!(f.rmse_m <= o.max_clique_fit_rmse_m)) return false;  // e.g. a mirrored pattern
       T = f.T_target_source;
       rmse = f.rmse_m;
       return true;
@@ -382,9 +383,11 @@ TreeRegistrationResult register_tree_tops(const Policy& policy, const TreeTops& 
       if (n == 0) break;
       std::vector<double> w(n);
       for (std::size_t k = 0; k < n; ++k) w[k] = 1.0 / std::max(res.hypothesis_rmse_m[k] * res.hypothesis_rmse_m[k], 1e-6);
+      // RMS displacement of the machine tops between two hypotheses
       auto close = [&](std::size_t a, std::size_t b) {
-        return (res.hypotheses[a].translation() - res.hypotheses[b].translation()).norm() <= o.fusion_gate_m &&
-               detail::rotation_close(res.hypotheses[a].linear(), res.hypotheses[b].linear(), o.fusion_gate_rad);
+        double sum = 0.0;
+        for (const auto& p : cx.src) sum += (res.hypotheses[a] * p - res.hypotheses[b] * p).squaredNorm();
+        return std::sqrt(sum / double(cx.src.size())) <= o.fusion_gate_m;
       };
       std::size_t best = 0;
       double best_support = -1.0;
@@ -451,9 +454,10 @@ TreeRegistrationResult register_tree_tops(const Policy& policy, const TreeTops& 
     }
   }
   if (used.empty() && o.strategy != PoseStrategy::hypothesis_fusion && o.strategy != PoseStrategy::min_rmse)
-    return no_registration("every clique's matches are collinear: no rigid pose is determined");
+    return no_registration("no clique's matches fit a rigid pose (collinear, or a rigid-fit RMSE above max_clique_fit_rmse_m)");
   if (o.strategy == PoseStrategy::hypothesis_fusion || o.strategy == PoseStrategy::min_rmse) {
-    if (res.hypotheses.empty()) return no_registration("every clique's matches are collinear: no rigid pose is determined");
+    if (res.hypotheses.empty())
+      return no_registration("no clique's matches fit a rigid pose (collinear, or a rigid-fit RMSE above max_clique_fit_rmse_m)");
   }
 
   // optional refinement: one-to-one nearest neighbours within the truncation distance
