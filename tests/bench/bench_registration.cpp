@@ -1,0 +1,72 @@
+// Benchmark: sylva GICP and point-to-plane ICP on a 100k <-> 100k forest pair (the
+// simulated boreal-plot tower scan vs helicopter ALS, each randomly thinned to 100k
+// points), to convergence, on 1 and 2 threads; writes the pair as PLY (world
+// coordinates) with the reference and initial transforms (4x4 text), for peers
+// (small_gicp, Open3D) to run on the same data.
+//
+// Run: bench_registration [OUT_DIR] [points]
+#include "sylva/graph/tree_tops_io.hpp"
+#include "sylva/io/io.hpp"
+#include "sylva/registration/icp.hpp"
+#include "sylva/registration/metrics.hpp"
+#include "sylva/registration/simulated_pair.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <numeric>
+#include <random>
+#include <string>
+
+using namespace sylva;
+using namespace sylva::registration;
+
+namespace {
+PointCloud thin(const PointCloud& c, std::size_t n, unsigned seed) {
+  std::vector<std::size_t> idx(c.size());
+  std::iota(idx.begin(), idx.end(), 0);
+  std::mt19937_64 rng(seed);
+  std::shuffle(idx.begin(), idx.end(), rng);
+  idx.resize(std::min(n, idx.size()));
+  std::sort(idx.begin(), idx.end());
+  return c.select(idx);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string out = argc > 1 ? argv[1] : ".";
+  const std::size_t n = argc > 2 ? static_cast<std::size_t>(std::atol(argv[2])) : 100000;
+  BorealPlotPair p = simulate_boreal_plot_pair(exec::par{}, 1);
+  const PointCloud src = thin(p.source, n, 1), tgt = thin(p.target, n, 2);
+  // initial guess: 1 m / 5 deg off, about the plot centre
+  Eigen::Isometry3d P = Eigen::Isometry3d::Identity();
+  const Eigen::Vector3d c(40, 40, 160);
+  P.linear() = Eigen::AngleAxisd(5.0 * M_PI / 180, Eigen::Vector3d(0.2, 0.3, 1).normalized()).toRotationMatrix();
+  P.translation() = c - P.linear() * c + Eigen::Vector3d(0.6, -0.6, 0.53);
+  const Eigen::Isometry3d T0 = P * p.T_target_source;
+  io::write(out + "/bench_source.ply", src);
+  io::write(out + "/bench_target.ply", tgt);
+  graph::write_transform(out + "/bench_reference.txt", to_world(p.T_target_source, src.origin(), tgt.origin()));
+  graph::write_transform(out + "/bench_init.txt", to_world(T0, src.origin(), tgt.origin()));
+  std::printf("%zu source, %zu target points\n", src.size(), tgt.size());
+  std::printf("%-8s %-14s %8s %6s %14s %14s\n", "threads", "method", "time(s)", "iter", "planim.RMSE", "altim.RMSE");
+  for (unsigned threads : {1u, 2u}) {
+    for (IcpMethod m : {IcpMethod::point_to_plane, IcpMethod::plane_to_plane}) {
+      IcpOptions o;
+      o.method = m;
+      o.max_distance_m = {1.0};  // one distance, as the peers are run
+      o.max_iterations = 64;
+      o.translation_epsilon_m = 1e-3;  // the peers' default tolerances (small_gicp: 1e-3 m, 0.1 deg)
+      o.rotation_epsilon_rad = 0.1 * M_PI / 180;
+      o.relative_cost_epsilon = 0;
+      const auto t0 = std::chrono::steady_clock::now();
+      const RegistrationResult r = icp(exec::par{threads}, src, tgt, o, T0);
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const RegistrationMetrics e = registration_metrics(exec::par{}, src, tgt, r.T_target_source, p.T_target_source);
+      std::printf("%-8u %-14s %8.3f %6d %14.4f %14.4f\n", threads, to_string(m), s, r.iterations, e.rmse_planimetric_m,
+                  e.rmse_altimetric_m);
+    }
+  }
+  return 0;
+}
