@@ -60,4 +60,38 @@ inline SyntheticForest synthetic_forest(double size_m, unsigned seed, double ste
   return f;
 }
 
+/// A machine's view of the forest: the points within `radius_m` of `centre`, resampled
+/// (±0.17 m jitter, 3 cm noise) and with stems (0.15 m radius, up to 0.6 h) that the
+/// map does not have, moved into the machine frame by T_map_machine⁻¹.
+inline PointCloud machine_view(const SyntheticForest& f, const Eigen::Vector3d& centre, double radius_m,
+                               const Eigen::Isometry3d& T_map_machine, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0, 0.03);
+  std::uniform_real_distribution<double> jitter(-0.17, 0.17);
+  const Eigen::Isometry3d T = T_map_machine.inverse();
+  PointCloud mc;
+  mc.add<std::uint8_t>("classification");
+  std::vector<std::uint8_t> cls;
+  const auto& c0 = f.cloud.get<std::uint8_t>("classification");
+  for (std::size_t i = 0; i < f.cloud.size(); ++i) {
+    const Eigen::Vector3d p = f.cloud.world(i) + Eigen::Vector3d(jitter(rng), jitter(rng), noise(rng));
+    if ((p - centre).head<2>().norm() > radius_m) continue;
+    mc.push_back_world(T * p);
+    cls.push_back(c0[i]);
+  }
+  for (std::size_t t = 0; t < f.truth.size(); ++t) {
+    const Eigen::Vector3d top = f.truth.positions[t];
+    if ((top - centre).head<2>().norm() > radius_m) continue;
+    const double h = f.truth.heights_m[t], g = top.z() - h;
+    for (double z = 0.2; z < 0.6 * h; z += 0.2)
+      for (int a = 0; a < 12; ++a) {
+        const double ang = a * 3.14159265358979 / 6;
+        mc.push_back_world(T * Eigen::Vector3d(top.x() + 0.15 * std::cos(ang), top.y() + 0.15 * std::sin(ang), g + z));
+        cls.push_back(1);
+      }
+  }
+  mc.get<std::uint8_t>("classification") = cls;
+  return mc;
+}
+
 }  // namespace sylva::test
