@@ -2,6 +2,7 @@
 /// @file graph.hpp
 /// @brief Umbrella header of sylva/graph: graphs, cliques, consistency graphs and
 ///        tree-top graph registration.
+#include "sylva/graph/cloud_tree_tops.hpp"
 #include "sylva/graph/consistency_graph.hpp"
 #include "sylva/graph/dimacs.hpp"
 #include "sylva/graph/maximal_cliques.hpp"
