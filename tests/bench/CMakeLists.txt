@@ -5,7 +5,8 @@
 # them (bench_<name>_peers.py), driven by tests/bench/run_<name>.sh, which print
 # one side-by-side table.
 find_package(benchmark QUIET)
-find_package(igraph QUIET)   # libigraph-dev: peer in the clique benchmark
+include(SylvaIgraph)
+sylva_find_igraph()   # libigraph-dev: peer in the clique benchmark
 file(GLOB bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp")
 foreach(src ${bench_sources})
   get_filename_component(name ${src} NAME_WE)
