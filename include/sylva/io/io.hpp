@@ -3,8 +3,8 @@
 /// @brief sylva::io::read / write: point cloud I/O dispatched by format —
 ///        magic bytes first, then the file extension.
 ///
-/// Formats: "las" (LAS 1.2-1.4, sylva::io::Las), "laz" (recognised, not readable
-/// yet), "ply" (sylva::io::Ply), "xyz" (delimited text, sylva::io::Xyz: `.xyz`,
+/// Formats: "las" (LAS 1.2-1.4, sylva::io::Las), "laz" (LASzip-compressed LAS,
+/// read by the same reader: sylva::io::Laz, point formats 0-3), "ply" (sylva::io::Ply), "xyz" (delimited text, sylva::io::Xyz: `.xyz`,
 /// `.txt`, `.pts` written space-separated, `.csv` comma-separated).
 /// Thread-safety: reentrant.
 
@@ -79,12 +79,10 @@ inline std::string detect_format(const std::string& path) {
 }
 
 /// @brief Reads a point cloud, format from detect_format().
-/// @throws sylva::Error for unreadable or malformed files and for LAZ (not supported yet).
+/// @throws sylva::Error for unreadable or malformed files (LAZ: naming the chunk).
 inline PointCloud read(const std::string& path) {
   const std::string f = detect_format(path);
-  if (f == "las") return Las::read(path);
-  if (f == "laz")
-    fail(path, ": LAZ (LASzip-compressed) files are not supported yet; decompress to LAS first (e.g. laszip)");
+  if (f == "las" || f == "laz") return Las::read(path);
   if (f == "ply") return Ply::read(path);
   return Xyz::read(path);
 }

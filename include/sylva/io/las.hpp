@@ -43,14 +43,19 @@
 /// `metadata().crs` only when the cloud has no "LASF_Projection" record and the
 /// text is WKT.
 ///
-/// LAZ (LASzip-compressed) files are recognised and refused with a clear error.
+/// **LAZ** (LASzip-compressed point data, point formats 0-3; see laz.hpp) is read
+/// transparently: the chunks are decoded into the same raw records (bit for bit)
+/// and then go through the same field decoding; LasReader decodes one chunk at a
+/// time, Las::read decodes chunks on `LasReadOptions::threads` threads.
 
 #include "sylva/core/error.hpp"
+#include "sylva/core/exec.hpp"
 #include "sylva/core/point_cloud.hpp"
 #include "sylva/io/detail/atomic_file.hpp"
 #include "sylva/io/detail/las_bytes.hpp"
 #include "sylva/io/detail/las_format.hpp"
 #include "sylva/io/detail/las_geokeys.hpp"
+#include "sylva/io/detail/laz_chunks.hpp"
 
 #include <Eigen/Core>
 
@@ -100,6 +105,9 @@ struct LasHeader {
 struct LasReadOptions {
   /// Keep VLRs/EVLRs in metadata().vlrs (the CRS text is set either way).
   bool keep_vlrs = true;
+  /// LAZ only: threads decoding chunks in Las::read (1: the calling thread; 0:
+  /// hardware concurrency). The points are the same for any count.
+  unsigned threads = 1;
 };
 
 /// Options of Las::write and LasWriter.
@@ -132,6 +140,7 @@ struct LasFileLayout {
   std::string crs;
   std::array<std::int64_t, 3> origin_steps{};  ///< K: origin = offset + K * scale
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  std::shared_ptr<const LazLayout> laz;  ///< chunk layout of a LAZ file, null for LAS
 };
 
 inline bool las_is_laszip_vlr(const std::string& user_id, std::uint16_t record_id) {
@@ -261,8 +270,6 @@ inline LasFileLayout las_open(ByteSource& src, const LasReadOptions& opts) {
     if (las_is_laszip_vlr(r.user_id, r.record_id)) H.compressed = true;
     records.push_back(std::move(r));
   }
-  if (H.compressed)
-    fail(f, ": LAZ (LASzip-compressed) point data is not supported yet; decompress it to LAS first (e.g. laszip)");
   if (H.point_format > 10)
     fail(f, ": unknown point format ", H.point_format, " (LAS defines formats 0-10)");
   if (!las_format_supported(H.point_format))
@@ -275,11 +282,21 @@ inline LasFileLayout las_open(ByteSource& src, const LasReadOptions& opts) {
   if (las_format_extended(H.point_format) && H.version_minor < 4)
     fail(f, ": point format ", H.point_format, " needs LAS 1.4, the file says 1.", H.version_minor);
 
-  // Point data extent.
-  const std::uint64_t available = (size - H.offset_to_points) / H.record_length;
-  if (H.point_count > available)
-    fail(f, ": header declares ", H.point_count, " points, file ends after ", available, " (byte ", size, ")");
-  const std::uint64_t data_end = H.offset_to_points + H.point_count * H.record_length;
+  // Point data extent (LAZ: the chunk table says where the chunks are).
+  std::uint64_t data_end = H.offset_to_points;
+  if (H.compressed) {
+    const std::vector<std::uint8_t>* laszip = nullptr;
+    for (const auto& r : records)
+      if (las_is_laszip_vlr(r.user_id, r.record_id)) laszip = &r.data;
+    const bool evlrs = H.version_minor >= 4 && H.evlr_count > 0 && H.evlr_offset > H.offset_to_points;
+    L.laz = std::make_shared<const LazLayout>(laz_open(src, laszip, H.point_format, H.record_length, H.point_count,
+                                                       H.offset_to_points, evlrs ? H.evlr_offset : size));
+  } else {
+    const std::uint64_t available = (size - H.offset_to_points) / H.record_length;
+    if (H.point_count > available)
+      fail(f, ": header declares ", H.point_count, " points, file ends after ", available, " (byte ", size, ")");
+    data_end = H.offset_to_points + H.point_count * H.record_length;
+  }
 
   // EVLRs after the point data (LAS 1.4).
   if (H.version_minor >= 4 && H.evlr_count > 0) {
@@ -541,6 +558,30 @@ inline constexpr std::size_t las_read_bytes = 256u * 1024u;
 /// points first_point.. of `c`, in cache-sized reads.
 inline void las_read_records(ByteSource& src, const LasFileLayout& L, std::uint64_t first_record, std::size_t n,
                              PointCloud& c, std::size_t first_point, std::vector<unsigned char>& buf) {
+  if (L.laz) {
+    // LAZ: decode the chunks covering the range (the last one stays cached for
+    // the next sequential read)
+    const LazLayout& Z = *L.laz;
+    std::size_t done = 0;
+    while (done < n) {
+      const std::uint64_t p = first_record + done;
+      const std::size_t ci = laz_chunk_of(Z, p);
+      if (Z.cached_chunk != ci) {
+        Z.cached_chunk = static_cast<std::size_t>(-1);
+        laz_decode_chunk(src, Z, ci, buf, Z.cached_records);
+        Z.cached_chunk = ci;
+      }
+      const LazChunk& ch = Z.chunks[ci];
+      const auto in_chunk = static_cast<std::size_t>(p - ch.first_point);
+      const std::size_t m = std::min<std::size_t>(n - done, static_cast<std::size_t>(ch.count) - in_chunk);
+      const std::size_t block = 8192;  // cache-sized field decoding passes
+      for (std::size_t b = 0; b < m; b += block)
+        las_decode_block(L, Z.cached_records.data() + (in_chunk + b) * Z.record_length, std::min(block, m - b), c,
+                         first_point + done + b);
+      done += m;
+    }
+    return;
+  }
   const std::size_t rec = L.header.record_length;
   const std::size_t step = std::max<std::size_t>(1, las_read_bytes / rec);
   buf.resize(std::min(n, step) * rec);
@@ -561,6 +602,26 @@ inline PointCloud las_read_all(ByteSource& src, const LasReadOptions& opts) {
   PointCloud c;
   las_setup_cloud(L, c, static_cast<std::size_t>(n));
   std::vector<unsigned char> buf;
+  if (L.laz && opts.threads != 1 && L.laz->chunks.size() > 1) {
+    // chunks are independent: each worker decodes whole chunks into its own
+    // buffers and fills the disjoint point range of the chunk
+    const LazLayout& Z = *L.laz;
+    const exec::par policy{opts.threads};
+    exec::parallel_for(
+        policy, Z.chunks.size(),
+        [&](std::size_t c0, std::size_t c1) {
+          std::vector<unsigned char> bytes, records;
+          for (std::size_t ci = c0; ci < c1; ++ci) {
+            laz_decode_chunk(src, Z, ci, bytes, records);
+            const std::size_t m = static_cast<std::size_t>(Z.chunks[ci].count);
+            for (std::size_t b = 0; b < m; b += 8192)
+              las_decode_block(L, records.data() + b * Z.record_length, std::min<std::size_t>(8192, m - b), c,
+                               static_cast<std::size_t>(Z.chunks[ci].first_point) + b);
+          }
+        },
+        1);
+    return c;
+  }
   las_read_records(src, L, 0, static_cast<std::size_t>(n), c, 0, buf);
   return c;
 }

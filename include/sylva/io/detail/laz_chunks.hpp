@@ -271,6 +271,9 @@ inline std::string laz_chunk_label(const LazLayout& L, std::size_t i) {
              c.first_point + c.count - 1, ", bytes ", c.offset, "-", c.offset + c.bytes - 1, ")");
 }
 
+/// Bytes a chunk's stream may end early or late (observed: 0 for LASzip output).
+inline constexpr std::size_t laz_stream_slack = 4;
+
 /// Decodes the point-wise (compressor 2) chunk `i` from its bytes into
 /// count * record_length bytes of raw LAS records at `out`.
 inline void laz_decode_pointwise(const LazLayout& L, std::size_t i, const unsigned char* data, std::size_t size,
@@ -297,12 +300,17 @@ inline void laz_decode_pointwise(const LazLayout& L, std::size_t i, const unsign
     if (rgb) rgb->read(r + P.rgb);
     if (extra) extra->read(r + P.bytes);
     // a garbled or truncated stream runs past its end long before the last point
-    if (dec.overrun() > 8)
+    if (dec.overrun() > laz_stream_slack)
       fail(laz_chunk_label(L, i), ": compressed data end after point ", c.first_point + k, " of the chunk's ",
            c.count, " (truncated or corrupt)");
   }
-  if (dec.overrun() > 0)
+  // LASzip's flush leaves the decoder exactly at the end of the chunk; allow a few
+  // bytes either way for other writers, and call anything more corrupt
+  if (dec.overrun() > laz_stream_slack)
     fail(laz_chunk_label(L, i), ": compressed data ended early (", dec.overrun(), " bytes missing; truncated or corrupt)");
+  if (dec.consumed() + laz_stream_slack < size - rec)
+    fail(laz_chunk_label(L, i), ": ", size - rec - dec.consumed(), " of its ", size - rec,
+         " compressed bytes were not used by its points (corrupt chunk or wrong chunk table)");
 }
 
 /// Reads and decodes chunk `i` into `records` (resized to count * record_length).
