@@ -1,7 +1,8 @@
 #pragma once
 /// @file xml_writer.hpp
 /// @brief A minimal streaming XML writer (elements with text, escaping, shortest
-///        round-trip numbers), enough for BlocksExchange; no dependency.
+///        round-trip numbers, re-insertion of preserved unknown elements), enough for
+///        BlocksExchange; no dependency.
 
 #include "sylva/core/error.hpp"
 
@@ -10,6 +11,27 @@
 #include <ostream>
 #include <string>
 #include <vector>
+
+namespace sylva::io {
+
+/// @brief An XML element a data model does not know, kept verbatim by a reader so that
+///        a writer puts it back where it was (a lossless round trip).
+///
+/// It belongs to one model element (its *owner*, e.g. a photo) and is anchored by
+/// `parent` (the path below the owner: "" = directly in it, "Pose/Rotation" = inside
+/// the owner's Pose/Rotation, "Measurement[2]" = inside its third Measurement: the
+/// k-th same-named sibling, k > 0, carries "[k]") and by the known sibling element it followed: `after`
+/// (its name; "" = it came first) and `after_index` (which occurrence of that name,
+/// 0-based). If the anchor is not written any more, the element goes at the end of its
+/// parent; if the parent itself is not written, the element is dropped with it.
+struct XmlUnknown {
+  std::string parent;   ///< path below the owner element, "" = the owner itself
+  std::string after;    ///< name of the preceding known sibling, "" = first child
+  int after_index = 0;  ///< occurrence of `after` among the siblings, 0-based
+  std::string xml;      ///< the element as XML text (no declaration)
+};
+
+}  // namespace sylva::io
 
 namespace sylva::io::detail {
 
@@ -61,15 +83,52 @@ public:
       out_ += '"';
     }
     out_ += ">\n";
-    stack_.push_back(name);
+    Frame f;
+    f.name = name;
+    if (!frames_.empty() && frames_.back().owner >= 0) {
+      const Frame& parent = frames_.back();
+      f.owner = parent.owner;
+      // the k-th (0-based) sibling of a name is "name[k]" in paths, the first just "name"
+      int k = 0;
+      for (const auto& [n, c] : parent.counts)
+        if (n == name) k = c;
+      const std::string step = k ? name + "[" + std::to_string(k) + "]" : name;
+      f.rel = parent.rel.empty() ? step : parent.rel + "/" + step;
+    }
+    frames_.push_back(std::move(f));
+    if (frames_.back().owner >= 0) emit(frames_.back(), "", 0);
+  }
+  /// Makes the element just opened the owner of `unknown` (see XmlUnknown): they are
+  /// written back at their anchors while it is open. `unknown` must outlive the element.
+  void attach(const std::vector<XmlUnknown>& unknown) {
+    SYLVA_ASSERT(!frames_.empty());
+    Frame& f = frames_.back();
+    f.owns = true;
+    f.rel.clear();
+    f.counts.clear();
+    if (unknown.empty()) {
+      f.owner = -1;
+      return;
+    }
+    owners_.push_back({&unknown, std::vector<char>(unknown.size(), 0)});
+    f.owner = static_cast<int>(owners_.size()) - 1;
+    emit(f, "", 0);
   }
   void close() {
-    SYLVA_ASSERT(!stack_.empty());
-    const std::string name = stack_.back();
-    stack_.pop_back();
+    SYLVA_ASSERT(!frames_.empty());
+    Frame& f = frames_.back();
+    if (f.owner >= 0) {  // unknowns whose anchor was not written go at the end
+      Owner& o = owners_[static_cast<std::size_t>(f.owner)];
+      for (std::size_t i = 0; i < o.unknown->size(); ++i)
+        if (!o.done[i] && (*o.unknown)[i].parent == f.rel) raw(o, i);
+      if (f.owns) owners_.pop_back();
+    }
+    const std::string name = f.name;
+    frames_.pop_back();
     indent();
     out_ += "</" + name + ">\n";
-    if (sink_ && (out_.size() > (std::size_t{1} << 20) || stack_.empty())) flush();
+    child_done(name);
+    if (sink_ && (out_.size() > (std::size_t{1} << 20) || frames_.empty())) flush();
   }
   /// Writes the buffered text to the sink (no-op without one).
   void flush() {
@@ -83,6 +142,7 @@ public:
     out_ += '<' + name + '>';
     xml_escape(out_, value, path() + "/" + name);
     out_ += "</" + name + ">\n";
+    child_done(name);
   }
   void number(const std::string& name, double v) { text(name, xml_number(v, path() + "/" + name)); }
   void integer(const std::string& name, long long v) { text(name, std::to_string(v)); }
@@ -90,24 +150,66 @@ public:
   void empty(const std::string& name) {
     indent();
     out_ += '<' + name + "/>\n";
+    child_done(name);
   }
   /// Element path of the open elements ("BlocksExchange/Block/..."), for messages.
   std::string path() const {
     std::string p;
-    for (const auto& s : stack_) p += (p.empty() ? "" : "/") + s;
+    for (const auto& f : frames_) p += (p.empty() ? "" : "/") + f.name;
     return p;
   }
   /// The document (all elements must be closed; without a sink).
   const std::string& str() const {
-    SYLVA_ASSERT(stack_.empty() && !sink_);
+    SYLVA_ASSERT(frames_.empty() && !sink_);
     return out_;
   }
 
 private:
-  void indent() { out_.append(stack_.size(), '\t'); }
+  struct Frame {
+    std::string name;
+    int owner = -1;    ///< index into owners_, -1: no unknowns to place here
+    bool owns = false; ///< attach() was called on this element
+    std::string rel;   ///< path below the owner
+    std::vector<std::pair<std::string, int>> counts;  ///< known children written so far
+  };
+  struct Owner {
+    const std::vector<XmlUnknown>* unknown;
+    std::vector<char> done;
+  };
+  void indent() { out_.append(frames_.size(), '\t'); }
+  void raw(Owner& o, std::size_t i) {
+    o.done[i] = 1;
+    indent();
+    out_ += (*o.unknown)[i].xml;
+    out_ += '\n';
+  }
+  // Emits the unknowns of the frame's owner anchored after (name, index) in it.
+  void emit(Frame& f, const std::string& name, int index) {
+    Owner& o = owners_[static_cast<std::size_t>(f.owner)];
+    for (std::size_t i = 0; i < o.unknown->size(); ++i) {
+      const XmlUnknown& u = (*o.unknown)[i];
+      if (!o.done[i] && u.after == name && (name.empty() || u.after_index == index) && u.parent == f.rel) raw(o, i);
+    }
+  }
+  // A known child `name` of the current element was written.
+  void child_done(const std::string& name) {
+    if (frames_.empty() || frames_.back().owner < 0) return;
+    Frame& f = frames_.back();
+    int index = 0;
+    bool found = false;
+    for (auto& [n, c] : f.counts)
+      if (n == name) {
+        index = c++;
+        found = true;
+        break;
+      }
+    if (!found) f.counts.emplace_back(name, 1);
+    emit(f, name, index);
+  }
   std::ostream* sink_ = nullptr;
   std::string out_;
-  std::vector<std::string> stack_;
+  std::vector<Frame> frames_;
+  std::vector<Owner> owners_;
 };
 
 }  // namespace sylva::io::detail
