@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Registration benchmark: builds bench_registration (Release, -DSYLVA_BUILD_BENCH=ON),
+# runs it (it writes the 100k/100k forest pair and the initial / reference transforms),
+# runs the peers (small_gicp, Open3D) on the very same pair from the same initial pose,
+# and prints one side-by-side table (time, iterations, planimetric / altimetric RMSE).
+#
+#   tests/bench/run_registration.sh [BUILD_DIR]      (default: build-bench beside the sources)
+#   env: THREADS (1,2), REPEAT (3), PEERS (small_gicp,open3d)
+#
+# The peers live in a venv BUILD_DIR/benchenv (created on first use: pip install
+# small-gicp open3d numpy). Open3D's wheel needs libusb-1.0 (Debian: libusb-1.0-0).
+# Timings are wall-clock, best of REPEAT; on a shared machine run it when it is idle.
+set -euo pipefail
+src="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+build="${1:-$src/build-bench}"
+threads="${THREADS:-1,2}"
+repeat="${REPEAT:-3}"
+peers="${PEERS:-small_gicp,open3d}"
+
+cmake -S "$src" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DSYLVA_BUILD_BENCH=ON >/dev/null
+ninja -C "$build" bench_registration >/dev/null
+
+venv="$build/benchenv"
+if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c "import small_gicp, numpy" 2>/dev/null; then
+  echo "run_registration.sh: creating $venv (pip install small-gicp open3d numpy)" >&2
+  python3 -m venv "$venv"
+  "$venv/bin/pip" install -q small-gicp open3d numpy
+fi
+if [[ ",$peers," == *",open3d,"* ]] && ! "$venv/bin/python" -c "import open3d" 2>/dev/null; then
+  echo "run_registration.sh: open3d does not import (missing libusb-1.0? apt-get install libusb-1.0-0); skipping it" >&2
+  peers="$(echo ",$peers," | sed 's/,open3d,/,/; s/^,//; s/,$//')"
+fi
+
+out="$build/registration_pair"
+mkdir -p "$out"
+"$build/tests/bench/bench_registration" "$out" | tee "$build/registration_sylva.txt"
+"$venv/bin/python" "$src/tests/bench/bench_registration_peers.py" "$out" --threads "$threads" --repeat "$repeat" \
+  --peers "$peers" --sylva "$build/registration_sylva.txt"
