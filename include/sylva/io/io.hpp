@@ -12,6 +12,7 @@
 #include "sylva/core/point_cloud.hpp"
 #include "sylva/io/detail/las_bytes.hpp"
 #include "sylva/io/las.hpp"
+#include "sylva/io/laz.hpp"
 #include "sylva/io/ply.hpp"
 #include "sylva/io/xyz.hpp"
 
@@ -88,14 +89,14 @@ inline PointCloud read(const std::string& path) {
 }
 
 /// @brief Writes a point cloud, format from the extension of `path` (the target
-///        need not exist): .las, .ply, .xyz/.txt/.pts (space-separated), .csv (comma;
-///        text positions get enough decimals for metadata().scale, at least 3).
-/// @throws sylva::Error for .laz (not supported yet), an unknown extension, or a
-///         cloud the format cannot hold.
+///        need not exist): .las, .laz, .ply, .xyz/.txt/.pts (space-separated), .csv (comma;
+///        text positions get enough decimals for metadata().scale, at least 3),
+///        .laz (sylva::io::Laz, point formats 0-3).
+/// @throws sylva::Error for an unknown extension or a cloud the format cannot hold.
 inline void write(const std::string& path, const PointCloud& cloud) {
   const std::string f = format_from_extension(path);
   if (f == "las") return Las::write(path, cloud);
-  if (f == "laz") fail(path, ": writing LAZ (LASzip-compressed) is not supported yet; write .las instead");
+  if (f == "laz") return Laz::write(path, cloud);
   if (f == "ply") return Ply::write(path, cloud);
   if (f == "xyz") {
     XyzWriteOptions o;
@@ -116,7 +117,7 @@ inline void write(const std::string& path, const PointCloud& cloud) {
     }
     return Xyz::write(path, cloud, o);
   }
-  fail(path, ": unknown output format (expected extension .las, .ply, .xyz, .csv, .txt or .pts)");
+  fail(path, ": unknown output format (expected extension .las, .laz, .ply, .xyz, .csv, .txt or .pts)");
 }
 
 }  // namespace sylva::io

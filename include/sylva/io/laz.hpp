@@ -32,7 +32,9 @@
 #include "sylva/io/detail/laz_chunks.hpp"
 #include "sylva/io/las.hpp"
 
+#include <algorithm>
 #include <cstdint>
+#include <ios>
 #include <memory>
 #include <string>
 #include <vector>
@@ -99,8 +101,159 @@ private:
   detail::LasFileLayout layout_;
 };
 
+/// Options of Laz::write and LazWriter: those of the LAS writer plus the chunking.
+struct LazWriteOptions : LasWriteOptions {
+  /// Points per chunk (each chunk is an independent unit of decoding: smaller
+  /// chunks give finer random access and more parallelism, larger ones a slightly
+  /// better ratio). LASzip's default is 50000.
+  std::uint32_t chunk_size = 50000;
+};
+
+/// @brief Streaming LAZ writer (point formats 0-3, LASzip point-wise compression
+///        with version-2 items): points arrive in any pieces, every `chunk_size`
+///        points are compressed into a chunk; close() writes the chunk table and
+///        renames the file into place.
+///
+/// Field layout, format choice, scale, offset, VLRs and extra bytes are those of
+/// LasWriter (las.hpp). Thread-safety: one writer per thread.
+class LazWriter {
+public:
+  /// @throws sylva::Error for options the cloud cannot be written with, point
+  ///         formats 6-8 (not supported yet) or a chunk size of 0.
+  LazWriter(const std::string& path, const PointCloud& schema, const LazWriteOptions& opts = {})
+      : config_(detail::las_make_config(path, schema, opts)), file_(path), chunk_size_(opts.chunk_size) {
+    if (chunk_size_ == 0 || chunk_size_ == detail::laz_variable_chunks)
+      fail(path, ": LAZ chunk size must be 1 .. 4294967294 points (got ", chunk_size_, ")");
+    if (config_.format > 3)
+      fail(path, ": writing LAZ point format ", config_.format, " (layered compression) is not supported yet; use point formats 0-3 or write .las");
+    const std::size_t standard = static_cast<std::size_t>(detail::las_standard_record_length(config_.format));
+    layout_.gps = (config_.format == 1 || config_.format == 3) ? 20 : -1;
+    layout_.rgb = config_.format == 2 ? 20 : config_.format == 3 ? 28 : -1;
+    layout_.bytes = config_.record_length > standard ? static_cast<int>(standard) : -1;
+    layout_.byte_count = config_.record_length - standard;
+    VariableLengthRecord z;
+    z.user_id = "laszip encoded";
+    z.record_id = detail::laz_vlr_record_id;
+    z.description = "sylva LAZ (LASzip compatible)";
+    z.data = detail::laz_pointwise_vlr(config_.format, layout_.byte_count, chunk_size_);
+    config_.vlrs.push_back(std::move(z));
+    std::uint64_t pos = detail::las_min_header_size(config_.minor);
+    for (const auto& r : config_.vlrs) pos += detail::las_vlr_header_size + r.data.size();
+    if (pos > 0xFFFFFFFFull) fail(path, ": VLRs too large for a LAS header");
+    offset_to_points_ = static_cast<std::uint32_t>(pos);
+    write_header(0);
+    for (const auto& r : config_.vlrs) {
+      unsigned char v[detail::las_vlr_header_size] = {};
+      detail::store_fixed_string(v + 2, 16, r.user_id);
+      detail::store_le<std::uint16_t>(v + 18, r.record_id);
+      detail::store_le<std::uint16_t>(v + 20, static_cast<std::uint16_t>(r.data.size()));
+      detail::store_fixed_string(v + 22, 32, r.description);
+      put(v, sizeof v);
+      put(r.data.data(), r.data.size());
+    }
+    unsigned char table_offset[8] = {};
+    put(table_offset, 8);
+    written_ = offset_to_points_ + 8;
+  }
+  LazWriter(const LazWriter&) = delete;
+  LazWriter& operator=(const LazWriter&) = delete;
+
+  /// Appends the points of `chunk` (same attributes as the schema; any origin).
+  /// @throws sylva::Error when a value does not fit the point format.
+  void write(const PointCloud& chunk) {
+    if (closed_) fail(config_.path, ": LazWriter::write after close()");
+    const auto names = chunk.attribute_names();
+    for (const auto& s : config_.schema)
+      if (std::find(names.begin(), names.end(), s) == names.end())
+        fail(config_.path, ": LazWriter chunk lacks attribute '", s, "' of the schema");
+    const std::size_t rec = config_.record_length;
+    for (std::size_t first = 0; first < chunk.size();) {
+      const std::size_t room = chunk_size_ - pending_count_;
+      const std::size_t n = std::min<std::size_t>({room, chunk.size() - first, detail::las_block_points});
+      pending_.resize((pending_count_ + n) * rec);
+      detail::las_encode(config_, chunk, first, n, pending_.data() + pending_count_ * rec, stats_, stats_.count);
+      pending_count_ += n;
+      first += n;
+      if (pending_count_ == chunk_size_) flush_chunk();
+    }
+  }
+
+  /// Compresses the last chunk, writes the chunk table and EVLRs, patches the
+  /// header and renames the file into place.
+  void close() {
+    if (closed_) return;
+    if (config_.minor < 4 && stats_.count > 0xFFFFFFFFull)
+      fail(config_.path, ": ", stats_.count, " points need LAS 1.4 (version_minor 4)");
+    flush_chunk();
+    const std::uint64_t table_at = written_;
+    const auto table = detail::laz_encode_chunk_table(chunks_, false);
+    put(table.data(), table.size());
+    written_ += table.size();
+    const std::uint64_t evlr_offset = written_;
+    for (const auto& r : config_.evlrs) {
+      unsigned char v[detail::las_evlr_header_size] = {};
+      detail::store_fixed_string(v + 2, 16, r.user_id);
+      detail::store_le<std::uint16_t>(v + 18, r.record_id);
+      detail::store_le<std::uint64_t>(v + 20, r.data.size());
+      detail::store_fixed_string(v + 28, 32, r.description);
+      put(v, sizeof v);
+      put(r.data.data(), r.data.size());
+    }
+    write_header(evlr_offset);
+    file_.stream().seekp(offset_to_points_);
+    unsigned char t[8];
+    detail::store_le<std::int64_t>(t, static_cast<std::int64_t>(table_at));
+    put(t, 8);
+    file_.commit();
+    closed_ = true;
+  }
+
+  std::uint64_t count() const { return stats_.count; }
+  int point_format() const { return config_.format; }
+  /// Bytes of compressed point data so far (chunks, without the table).
+  std::uint64_t compressed_bytes() const { return written_ - offset_to_points_ - 8; }
+
+private:
+  void write_header(std::uint64_t evlr_offset) {
+    auto h = detail::las_header_bytes(config_, stats_, offset_to_points_, evlr_offset);
+    h[104] = static_cast<unsigned char>(h[104] | 0x80);  // LAZ: compressed point format
+    file_.stream().seekp(0);
+    put(h.data(), h.size());
+    file_.stream().seekp(0, std::ios::end);
+  }
+  void flush_chunk() {
+    if (pending_count_ == 0) return;
+    out_.clear();
+    detail::laz_encode_pointwise(layout_, config_.record_length, pending_.data(), pending_count_, out_);
+    detail::LazChunk c;
+    c.count = pending_count_;
+    c.bytes = out_.size();
+    c.offset = written_;
+    chunks_.push_back(c);
+    put(out_.data(), out_.size());
+    written_ += out_.size();
+    pending_count_ = 0;
+  }
+  void put(const void* p, std::size_t n) {
+    file_.stream().write(static_cast<const char*>(p), static_cast<std::streamsize>(n));
+    if (!file_.stream()) fail(config_.path, ": write failed (disk full?)");
+  }
+
+  detail::LasWriteConfig config_;
+  detail::AtomicOutputFile file_;
+  std::uint32_t chunk_size_;
+  detail::LazPointwiseLayout layout_;
+  std::uint32_t offset_to_points_ = 0;
+  std::uint64_t written_ = 0;
+  detail::LasWriteStats stats_;
+  std::vector<unsigned char> pending_, out_;
+  std::size_t pending_count_ = 0;
+  std::vector<detail::LazChunk> chunks_;
+  bool closed_ = false;
+};
+
 /// @brief The LAZ format policy. Reading is the LAS reader's (which decodes LAZ);
-///        this type names the format and offers the threaded read.
+///        this type names the format, offers the threaded read and the writer.
 ///
 /// Thread-safety: all functions are reentrant.
 struct Laz {
@@ -117,6 +270,12 @@ struct Laz {
   static PointCloud read_memory(const void* data, std::size_t size, const std::string& name,
                                 const LasReadOptions& opts = {}) {
     return Las::read_memory(data, size, name, opts);
+  }
+  /// Writes `cloud` as LAZ (atomically). @throws sylva::Error as LazWriter.
+  static void write(const std::string& path, const PointCloud& cloud, const LazWriteOptions& opts = {}) {
+    LazWriter w(path, cloud, opts);
+    w.write(cloud);
+    w.close();
   }
 };
 

@@ -192,6 +192,11 @@ inline void laz_check_items(LazLayout& L) {
   fail(f, ": layered LASzip compression (compressor 3, point formats 6-8) is not supported yet");
 }
 
+/// Upper bound on points per compressed byte accepted from a chunk table: LASzip
+/// needs at least four adaptive symbols per point (about 0.01 bit each at the
+/// models' highest probability), i.e. at most ~700 points per byte.
+inline constexpr std::uint64_t laz_max_points_per_byte = 1024;
+
 /// Reads the chunk table. @throws sylva::Error naming the file and the byte offset.
 inline void laz_read_chunk_table(ByteSource& src, LazLayout& L, std::uint64_t offset_to_points,
                                  std::uint64_t data_end) {
@@ -229,6 +234,9 @@ inline void laz_read_chunk_table(ByteSource& src, LazLayout& L, std::uint64_t of
          " points", variable ? "" : cat(" in chunks of ", L.vlr.chunk_size, " (expected ", expected, ")"));
   std::uint64_t end = data_end > L.chunk_table_offset + 8 ? data_end : size;
   if (end > size) end = size;
+  if (n > (end - L.chunk_table_offset - 8 + 1) * laz_max_points_per_byte)
+    fail(f, ": LAZ chunk table at byte ", L.chunk_table_offset, " lists ", n, " chunks in ",
+         end - L.chunk_table_offset - 8, " bytes (corrupt table)");
   std::vector<unsigned char> bytes(static_cast<std::size_t>(end - (L.chunk_table_offset + 8)));
   if (!bytes.empty()) src.read_at(L.chunk_table_offset + 8, bytes.data(), bytes.size());
   LazDecoder dec(bytes.data(), bytes.data() + bytes.size());
@@ -254,6 +262,9 @@ inline void laz_read_chunk_table(ByteSource& src, LazLayout& L, std::uint64_t of
     if (c.count == 0 || c.count > L.point_count - point)
       fail(f, ": LAZ chunk table: chunk ", i, " of ", n, " declares ", c.count, " points, but only ",
            L.point_count - point, " of the ", L.point_count, " points are left");
+    if (c.count > 1 + (c.bytes * laz_max_points_per_byte))
+      fail(f, ": LAZ chunk table: chunk ", i, " of ", n, " declares ", c.count, " points in ", c.bytes,
+           " bytes (more than ", laz_max_points_per_byte, " points per byte: corrupt table)");
     if (c.bytes < L.record_length || c.offset + c.bytes > L.chunk_table_offset)
       fail(f, ": LAZ chunk table: chunk ", i, " of ", n, " (", c.bytes, " bytes at byte ", c.offset,
            ") runs past the chunk table at byte ", L.chunk_table_offset, c.bytes < L.record_length ? " or is shorter than one raw point" : "");
@@ -323,6 +334,81 @@ inline void laz_decode_chunk(ByteSource& src, const LazLayout& L, std::size_t i,
   src.read_at(c.offset, bytes.data(), bytes.size());
   records.resize(static_cast<std::size_t>(c.count) * L.record_length);
   laz_decode_pointwise(L, i, bytes.data(), bytes.size(), records.data());
+}
+
+/// Compresses `count` raw records (point-wise, compressor 2) and appends the
+/// chunk's bytes to `out`: the first record raw, then one range-coded stream.
+inline void laz_encode_pointwise(const LazPointwiseLayout& P, std::size_t rec, const unsigned char* records,
+                                 std::size_t count, std::vector<unsigned char>& out) {
+  SYLVA_ASSERT(count > 0);
+  out.insert(out.end(), records, records + rec);
+  LazEncoder enc(out);
+  {
+    LazPoint10V2<LazEncoder> p10(enc, records);
+    std::optional<LazGpsTimeV2<LazEncoder>> gps;
+    std::optional<LazRgbV2<LazEncoder>> rgb;
+    std::optional<LazBytesV2<LazEncoder>> extra;
+    if (P.gps >= 0) gps.emplace(enc, records + P.gps);
+    if (P.rgb >= 0) rgb.emplace(enc, records + P.rgb);
+    if (P.bytes >= 0) extra.emplace(enc, records + P.bytes, P.byte_count);
+    for (std::size_t k = 1; k < count; ++k) {
+      const unsigned char* r = records + k * rec;
+      p10.write(r);
+      if (gps) gps->write(r + P.gps);
+      if (rgb) rgb->write(r + P.rgb);
+      if (extra) extra->write(r + P.bytes);
+    }
+  }
+  enc.done();
+}
+
+/// The chunk table for chunks of the given point counts and byte sizes
+/// (counts are stored only when `variable`).
+inline std::vector<unsigned char> laz_encode_chunk_table(const std::vector<LazChunk>& chunks, bool variable) {
+  std::vector<unsigned char> t(8, 0);
+  store_le<std::uint32_t>(t.data(), 0);
+  store_le<std::uint32_t>(t.data() + 4, static_cast<std::uint32_t>(chunks.size()));
+  LazEncoder enc(t);
+  {
+    LazIntegerEncoder ic(enc, 32, 2);
+    std::int32_t prev_count = 0, prev_bytes = 0;
+    for (const LazChunk& c : chunks) {
+      if (variable) {
+        ic.encode(prev_count, static_cast<std::int32_t>(c.count), 0);
+        prev_count = static_cast<std::int32_t>(c.count);
+      }
+      ic.encode(prev_bytes, static_cast<std::int32_t>(c.bytes), 1);
+      prev_bytes = static_cast<std::int32_t>(c.bytes);
+    }
+  }
+  enc.done();
+  return t;
+}
+
+/// The data of a LASzip VLR for point-wise compression of point format 0-3 with
+/// `extra` extra bytes per record.
+inline std::vector<std::uint8_t> laz_pointwise_vlr(int point_format, std::size_t extra, std::uint32_t chunk_size) {
+  std::vector<LazItem> items{{6, 20, 2}};
+  if (point_format == 1 || point_format == 3) items.push_back({7, 8, 2});
+  if (point_format == 2 || point_format == 3) items.push_back({8, 6, 2});
+  if (extra > 0) items.push_back({0, static_cast<std::uint16_t>(extra), 2});
+  std::vector<std::uint8_t> d(34 + 6 * items.size(), 0);
+  store_le<std::uint16_t>(d.data(), 2);   // point-wise chunked
+  store_le<std::uint16_t>(d.data() + 2, 0);  // arithmetic coder
+  d[4] = 2;  // LASzip format version 2.2 (the version-2 items)
+  d[5] = 2;
+  store_le<std::uint16_t>(d.data() + 6, 0);
+  store_le<std::uint32_t>(d.data() + 8, 0);
+  store_le<std::uint32_t>(d.data() + 12, chunk_size);
+  store_le<std::int64_t>(d.data() + 16, -1);
+  store_le<std::int64_t>(d.data() + 24, -1);
+  store_le<std::uint16_t>(d.data() + 32, static_cast<std::uint16_t>(items.size()));
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    store_le<std::uint16_t>(d.data() + 34 + 6 * i, items[i].type);
+    store_le<std::uint16_t>(d.data() + 36 + 6 * i, items[i].size);
+    store_le<std::uint16_t>(d.data() + 38 + 6 * i, items[i].version);
+  }
+  return d;
 }
 
 /// Index of the chunk holding point `p` (binary search over first points).
