@@ -24,6 +24,7 @@
 #include "sylva/io/detail/las_bytes.hpp"
 #include "sylva/io/detail/laz_arith.hpp"
 #include "sylva/io/detail/laz_items_v2.hpp"
+#include "sylva/io/detail/laz_items_v3.hpp"
 
 #include <cstdint>
 #include <cstring>
@@ -112,6 +113,7 @@ inline LazVlr laz_parse_vlr(const std::vector<std::uint8_t>& d, const std::strin
 struct LazPointwiseLayout {
   int gps = -1, rgb = -1, bytes = -1;  ///< byte offsets in the record, -1: absent
   std::size_t byte_count = 0;
+  int nir = -1;                        ///< layered only: RGBNIR14 (8 bytes at `rgb`)
 };
 
 /// One chunk: points [first_point, first_point + count) in bytes [offset, offset + bytes).
@@ -189,7 +191,36 @@ inline void laz_check_items(LazLayout& L) {
       fail(f, ": LASzip items do not match point format ", L.point_format);
     return;
   }
-  fail(f, ": layered LASzip compression (compressor 3, point formats 6-8) is not supported yet");
+  // layered (compressor 3): POINT14, then RGB14 or RGBNIR14, then BYTE14, version 3
+  std::size_t off = 0;
+  for (std::size_t i = 0; i < v.items.size(); ++i) {
+    const LazItem& it = v.items[i];
+    const auto t = static_cast<LazItemType>(it.type);
+    if (i == 0 && t != LazItemType::point14) bad(it, "must be the first item POINT14 for point formats 6-8");
+    if (t == LazItemType::point14) {
+      if (i != 0 || it.size != 30) bad(it, "must be the first item, 30 bytes");
+    } else if (t == LazItemType::rgb14 || t == LazItemType::rgbnir14) {
+      const std::size_t want = t == LazItemType::rgb14 ? 6 : 8;
+      if (it.size != want || L.pointwise.rgb >= 0 || L.pointwise.bytes >= 0) bad(it, "is out of place");
+      L.pointwise.rgb = static_cast<int>(off);
+      if (t == LazItemType::rgbnir14) L.pointwise.nir = static_cast<int>(off + 6);
+    } else if (t == LazItemType::byte14) {
+      if (it.size == 0 || L.pointwise.bytes >= 0) bad(it, "is out of place");
+      L.pointwise.bytes = static_cast<int>(off);
+      L.pointwise.byte_count = it.size;
+    } else if (t == LazItemType::wavepacket14) {
+      bad(it, "is not supported (waveform point formats 9 and 10 are not)");
+    } else {
+      bad(it, "is unknown or does not belong to a layered compressed file");
+    }
+    if (it.version != 3) bad(it, "has a version this decoder does not implement (only version 3)");
+    off += it.size;
+  }
+  if (L.point_format < 6 || L.point_format > 8)
+    fail(f, ": layered LASzip items (compressor 3) for point format ", L.point_format, " are not supported");
+  const bool want_rgb = L.point_format >= 7, want_nir = L.point_format == 8;
+  if (want_rgb != (L.pointwise.rgb >= 0) || want_nir != (L.pointwise.nir >= 0))
+    fail(f, ": LASzip items do not match point format ", L.point_format);
 }
 
 /// Upper bound on points per compressed byte accepted from a chunk table: LASzip
@@ -324,6 +355,66 @@ inline void laz_decode_pointwise(const LazLayout& L, std::size_t i, const unsign
          " compressed bytes were not used by its points (corrupt chunk or wrong chunk table)");
 }
 
+/// Decodes the layered (compressor 3) chunk `i` into raw LAS records at `out`.
+inline void laz_decode_layered(const LazLayout& L, std::size_t i, const unsigned char* data, std::size_t size,
+                               unsigned char* out) {
+  const LazChunk& c = L.chunks[i];
+  const std::size_t rec = L.record_length;
+  if (size < rec) fail(laz_chunk_label(L, i), ": shorter than its raw first point");
+  std::memcpy(out, data, rec);
+  if (c.count == 1) return;
+  const LazPointwiseLayout& P = L.pointwise;
+  const std::size_t nlayers = 9 + (P.rgb >= 0 ? 1 : 0) + (P.nir >= 0 ? 1 : 0) + P.byte_count;
+  std::size_t pos = rec;
+  if (size < pos + 4 + 4 * nlayers)
+    fail(laz_chunk_label(L, i), ": too short for its point count and ", nlayers, " layer sizes");
+  const std::uint32_t count = load_le<std::uint32_t>(data + pos);
+  if (count != c.count)
+    fail(laz_chunk_label(L, i), ": the chunk says ", count, " points, the chunk table ", c.count);
+  pos += 4;
+  std::vector<LazLayer> layers(nlayers);
+  for (auto& l : layers) {
+    l.size = load_le<std::uint32_t>(data + pos);
+    pos += 4;
+  }
+  for (std::size_t k = 0; k < nlayers; ++k) {
+    if (layers[k].size > size - pos)
+      fail(laz_chunk_label(L, i), ": layer ", k, " (", layers[k].size, " bytes) runs past the end of the chunk (",
+           size - pos, " bytes left)");
+    layers[k].data = data + pos;
+    pos += layers[k].size;
+    layers[k].start();
+  }
+  if (!layers[0].present()) fail(laz_chunk_label(L, i), ": the coordinate layer is empty");
+  LazPoint14V3 p14(layers.data(), out);
+  std::optional<LazRgbNir14V3> rgb;
+  std::optional<LazBytes14V3> extra;
+  std::size_t next = 9;
+  if (P.rgb >= 0) {
+    LazLayer* nir = P.nir >= 0 ? &layers[next + 1] : nullptr;
+    rgb.emplace(&layers[next], nir, out + P.rgb, p14.context());
+    next += nir ? 2 : 1;
+  }
+  if (P.bytes >= 0) extra.emplace(&layers[next], P.byte_count, out + P.bytes, p14.context());
+  const auto n = static_cast<std::size_t>(c.count);
+  for (std::size_t k = 1; k < n; ++k) {
+    unsigned char* r = out + k * rec;
+    if (!p14.read(r)) fail(laz_chunk_label(L, i), ": corrupt GPS time layer at point ", c.first_point + k);
+    if (rgb) rgb->read(r + P.rgb, p14.context());
+    if (extra) extra->read(r + P.bytes, p14.context());
+    if (layers[0].dec.overrun() > laz_stream_slack)
+      fail(laz_chunk_label(L, i), ": compressed data end after point ", c.first_point + k, " of the chunk's ",
+           c.count, " (truncated or corrupt)");
+  }
+  for (std::size_t k = 0; k < nlayers; ++k) {
+    const LazLayer& l = layers[k];
+    if (!l.present()) continue;
+    if (l.dec.overrun() > laz_stream_slack || l.dec.consumed() + laz_stream_slack < l.size)
+      fail(laz_chunk_label(L, i), ": layer ", k, " (", l.size, " bytes) was ",
+           l.dec.overrun() > laz_stream_slack ? "too short" : "not used up", " by its points (truncated or corrupt)");
+  }
+}
+
 /// Reads and decodes chunk `i` into `records` (resized to count * record_length).
 inline void laz_decode_chunk(ByteSource& src, const LazLayout& L, std::size_t i, std::vector<unsigned char>& bytes,
                              std::vector<unsigned char>& records) {
@@ -333,7 +424,10 @@ inline void laz_decode_chunk(ByteSource& src, const LazLayout& L, std::size_t i,
   bytes.resize(static_cast<std::size_t>(c.bytes));
   src.read_at(c.offset, bytes.data(), bytes.size());
   records.resize(static_cast<std::size_t>(c.count) * L.record_length);
-  laz_decode_pointwise(L, i, bytes.data(), bytes.size(), records.data());
+  if (L.vlr.compressor == 3)
+    laz_decode_layered(L, i, bytes.data(), bytes.size(), records.data());
+  else
+    laz_decode_pointwise(L, i, bytes.data(), bytes.size(), records.data());
 }
 
 /// Compresses `count` raw records (point-wise, compressor 2) and appends the
