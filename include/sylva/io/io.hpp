@@ -4,7 +4,7 @@
 ///        magic bytes first, then the file extension.
 ///
 /// Formats: "las" (LAS 1.2-1.4, sylva::io::Las), "laz" (LASzip-compressed LAS,
-/// read by the same reader: sylva::io::Laz, point formats 0-3), "ply" (sylva::io::Ply), "xyz" (delimited text, sylva::io::Xyz: `.xyz`,
+/// read by the same reader: sylva::io::Laz, point formats 0-3 and 6-8), "ply" (sylva::io::Ply), "xyz" (delimited text, sylva::io::Xyz: `.xyz`,
 /// `.txt`, `.pts` written space-separated, `.csv` comma-separated).
 /// Thread-safety: reentrant.
 

@@ -43,7 +43,7 @@
 /// `metadata().crs` only when the cloud has no "LASF_Projection" record and the
 /// text is WKT.
 ///
-/// **LAZ** (LASzip-compressed point data, point formats 0-3; see laz.hpp) is read
+/// **LAZ** (LASzip-compressed point data, point formats 0-3 and 6-8; see laz.hpp) is read
 /// transparently: the chunks are decoded into the same raw records (bit for bit)
 /// and then go through the same field decoding; LasReader decodes one chunk at a
 /// time, Las::read decodes chunks on `LasReadOptions::threads` threads.

@@ -9,12 +9,14 @@
 /// specification document (LAStools, `LASzip/design/specification.rst`), and the
 /// observed output of LASzip 3.x, checked bit for bit on the files of data/laz.
 ///
-/// Supported: point formats 0-3 compressed point-wise in chunks (LASzip compressor
-/// 2, items POINT10, GPSTIME11, RGB12, BYTE of version 2), fixed and variable chunk
+/// Decoding: point formats 0-3 compressed point-wise in chunks (LASzip compressor
+/// 2, items POINT10, GPSTIME11, RGB12, BYTE of version 2) and point formats 6-8
+/// compressed in layers (compressor 3, items POINT14, RGB14, RGBNIR14, BYTE14 of
+/// version 3; LASzip for LAS 1.4 and COPC, see copc.hpp); fixed and variable chunk
 /// sizes, the chunk table (also the "offset -1" form of streaming writers).
-/// Not yet: the layered compression of point formats 6-8 (compressor 3, LASzip
-/// 1.4 / COPC), the non-chunked compressor 1, waveform items; they are refused
-/// with an error naming the item and version.
+/// Encoding (LazWriter): point formats 0-3 (version-2 items, fixed chunk size).
+/// Not supported: encoding 6-8, the non-chunked compressor 1, items of other
+/// versions, waveform items; they are refused with an error naming the item.
 ///
 /// The decoded points are exactly those of the uncompressed file (every field,
 /// same order); the cloud gets the same columns, origin and metadata as
