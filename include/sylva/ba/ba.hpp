@@ -1,0 +1,8 @@
+#pragma once
+/// @file ba.hpp
+/// @brief Umbrella of the bundle-adjustment module (needs the sylva::ba component: Ceres).
+#include "sylva/ba/block.hpp"
+#include "sylva/ba/camera.hpp"
+#include "sylva/ba/cost_functions.hpp"
+#include "sylva/ba/hybrid_adjustment.hpp"
+#include "sylva/ba/solve_problem.hpp"

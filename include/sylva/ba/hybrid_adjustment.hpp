@@ -1,0 +1,486 @@
+#pragma once
+/// @file hybrid_adjustment.hpp
+/// @brief ba::HybridAdjustment: bundle adjustment of an image block whose tie points
+///        are also pulled onto a LiDAR (canopy) surface, re-associated by nearest
+///        neighbour in each outer iteration (bundle adjustment + ICP). Plain bundle
+///        adjustment is the same driver with the LiDAR term off.
+///
+/// Method (after the hybrid adjustment of UAV imagery to ULS canopies without ground
+/// control, e.g. Glira et al. 2016 "Hybrid orientation of airborne LiDAR point clouds
+/// and aerial images"; Jaud et al. / Li et al. for forests): minimise
+///   Σ ρ_r(‖(π(pose_i, intr_g, X_j) − x_ij)/σ_px‖²)      reprojection (ReprojectionError)
+/// + Σ ‖(C_i + R_iᵀℓ − G_i)/σ_gnss‖²                      GNSS (GnssError)
+/// + Σ ‖log(R_i R_imu,iᵀ)/σ_imu‖²                        optional IMU (ImuError)
+/// + Σ ρ_l(‖(X_j − Y_j)/σ_cloud‖²)                        LiDAR (PointToCloudError, or
+///                                                         PointToPlaneError n·(X−Y)/σ)
+/// over poses, per-photogroup intrinsics + distortion and tie-point positions, where
+/// Y_j is X_j's nearest LiDAR point, re-found before each outer iteration and dropped
+/// beyond `gate_m`. The linear systems are solved by Schur elimination of the points
+/// (SPARSE_SCHUR; ITERATIVE_SCHUR for large blocks).
+///
+/// Steps of run(): (1) optionally triangulate every tie point from the initial poses;
+/// (2) "initial alignment": plain bundle adjustment with the GNSS priors; (3) N outer
+/// iterations (default 20) of association + solve, each recording the mean camera
+/// displacement, RMS reprojection (px, per coordinate), RMS GNSS (m) and the LiDAR pairs.
+///
+/// Frames: everything in the block's local frame (ImageBlock::origin_world_m); the
+/// LiDAR points are given in the same frame (see lidar_points_local()).
+/// Thread-safety: one run at a time per object; Ceres uses `threads` threads.
+
+#include "sylva/ba/block.hpp"
+#include "sylva/ba/camera.hpp"
+#include "sylva/ba/cost_functions.hpp"
+#include "sylva/core/error.hpp"
+#include "sylva/core/point_cloud.hpp"
+#include "sylva/core/progress.hpp"
+#include "sylva/spatial/kd_tree.hpp"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Dense>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <memory>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+namespace sylva::ba {
+
+/// Robust loss of a residual group (scale in units of σ).
+enum class Loss { none, huber, cauchy };
+
+/// Which LiDAR residual the hybrid term uses.
+enum class LidarResidual { point_to_point, point_to_plane };
+
+/// Options of HybridAdjustment. σ's are a priori standard deviations.
+struct HybridAdjustmentOptions {
+  int outer_iterations = 20;          ///< association + solve rounds (the study: 20)
+  bool use_lidar = true;              ///< false: plain bundle adjustment (same driver)
+  /// point_to_plane (default) converges in a few outer iterations; point_to_point is
+  /// the plain ICP association (slower: needs ~20 iterations to settle to 1 cm).
+  LidarResidual lidar_residual = LidarResidual::point_to_plane;
+  double sigma_cloud_m = 0.5;         ///< σ of a tie point vs its LiDAR neighbour, m; ≈ 0.5 balanced best in the study
+  double gate_m = 5.0;                ///< pairs farther apart are dropped, m; ≥ the expected block offset
+  double sigma_px = 1.0;              ///< image measurement σ, px (per coordinate)
+  Eigen::Vector3d sigma_gnss_m = Eigen::Vector3d(2.0, 2.0, 4.0);  ///< GNSS σ per world axis, m
+  Eigen::Vector3d lever_arm_cam_m = Eigen::Vector3d::Zero();      ///< GNSS antenna in the camera frame, m
+  double sigma_imu_deg = 0.0;         ///< rotation prior σ, deg; 0: no IMU term
+  Loss reprojection_loss = Loss::huber;
+  double reprojection_loss_scale = 3.0;  ///< in σ: residuals beyond 3σ grow linearly
+  Loss lidar_loss = Loss::huber;
+  double lidar_loss_scale = 2.0;      ///< in σ_cloud
+  bool fix_poses = false;             ///< hold every pose
+  bool fix_tie_points = false;        ///< hold the tie-point positions
+  bool fix_intrinsics = false;        ///< hold every photogroup's fx, fy, cx, cy
+  bool fix_distortion = false;        ///< hold every photogroup's k1..p2
+  std::vector<int> fixed_groups;      ///< photogroups (indices) whose intrinsics + distortion are held
+  bool triangulate_initial = true;    ///< re-triangulate the tie points from the initial poses first
+  bool initial_alignment = true;      ///< plain BA before the outer iterations ("after initial alignment")
+  int initial_max_iterations = 100;   ///< LM iterations of the initial alignment
+  int solver_max_iterations = 25;     ///< LM iterations per outer iteration
+  double function_tolerance = 1e-8;
+  int threads = 1;
+  int iterative_schur_above_photos = 3000;  ///< SPARSE_SCHUR up to this many photos, ITERATIVE_SCHUR above
+  double settle_m = 0.01;             ///< "settled": mean camera displacement between outer iterations below this, m
+  int min_photo_observations = 6;     ///< photos measuring fewer tie points are not oriented (held, left out of the statistics)
+};
+
+/// Fit statistics of the block at one moment.
+struct BlockStats {
+  double rms_reprojection_px = 0.0;   ///< sqrt(Σ (du² + dv²) / (2 n_obs)), per coordinate
+  double rms_gnss_m = 0.0;            ///< sqrt(mean ‖C + Rᵀℓ − G‖²), 3D
+  double rms_gnss_horizontal_m = 0.0; ///< sqrt(mean (dx² + dy²))
+  double rms_lidar_m = 0.0;           ///< sqrt(mean ‖X − Y‖²) over the current pairs (0: none)
+  std::size_t lidar_pairs = 0;
+  std::size_t observations = 0;
+  std::size_t oriented_photos = 0;    ///< photos in the adjustment (>= min_photo_observations)
+};
+
+/// One outer iteration.
+struct HybridIteration {
+  int iteration = 0;                  ///< 1-based
+  double mean_camera_displacement_m = 0.0;  ///< mean ‖C_k − C_{k−1}‖ over the photos
+  double max_camera_displacement_m = 0.0;
+  BlockStats stats;                   ///< after the solve (lidar_pairs: used in it)
+  int solver_iterations = 0;
+  double seconds = 0.0;               ///< association + solve
+  double solve_seconds = 0.0;         ///< Ceres only
+};
+
+/// Result of HybridAdjustment::run.
+struct HybridAdjustmentResult {
+  BlockStats initial;                 ///< the input block (after triangulation)
+  BlockStats after_alignment;         ///< after the plain initial alignment
+  BlockStats final;                   ///< after the outer iterations
+  std::vector<HybridIteration> history;
+  int settled_iteration = -1;         ///< first iteration with mean displacement < settle_m (−1: never)
+  std::vector<Eigen::Vector3d> displacement_m;  ///< per photo: final centre − centre after alignment
+  std::vector<char> oriented;         ///< per photo: 1 when it took part (>= min_photo_observations)
+  double alignment_seconds = 0.0;
+  bool converged = false;             ///< settled by the last iteration
+  std::string message;
+};
+
+/// LiDAR points of `cloud` (world = cloud.origin() + local) in the block's local frame.
+inline std::vector<Eigen::Vector3d> lidar_points_local(const PointCloud& cloud, const ImageBlock& block) {
+  std::vector<Eigen::Vector3d> out(cloud.size());
+  const Eigen::Vector3d shift = cloud.origin() - block.origin_world_m;
+  for (std::size_t i = 0; i < cloud.size(); ++i) out[i] = cloud.local(i) + shift;
+  return out;
+}
+
+/// @brief A simple canopy-surface filter: the highest point of each `cell_m` × `cell_m`
+///        column (what an image-matching surface sees from above). Input order kept.
+/// @throws sylva::Error when cell_m ≤ 0. O(n).
+inline std::vector<Eigen::Vector3d> top_surface(const std::vector<Eigen::Vector3d>& pts, double cell_m) {
+  if (!(cell_m > 0.0)) fail("top_surface: cell_m must be > 0, got ", cell_m);
+  std::unordered_map<long long, std::size_t> best;
+  best.reserve(pts.size() / 4 + 1);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const long long cx = static_cast<long long>(std::floor(pts[i].x() / cell_m));
+    const long long cy = static_cast<long long>(std::floor(pts[i].y() / cell_m));
+    const long long key = (cx + (1LL << 30)) * (1LL << 31) + (cy + (1LL << 30));
+    auto [it, fresh] = best.emplace(key, i);
+    if (!fresh && pts[i].z() > pts[it->second].z()) it->second = i;
+  }
+  std::vector<char> keep(pts.size(), 0);
+  for (const auto& kv : best) keep[kv.second] = 1;
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(best.size());
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    if (keep[i]) out.push_back(pts[i]);
+  return out;
+}
+
+/// @brief The hybrid (image + LiDAR) bundle adjustment driver.
+///
+/// Usage: `HybridAdjustment h(block, opts); h.set_lidar(points_local); auto r = h.run();`
+/// — `block` is updated in place (poses, intrinsics, tie points). The LiDAR points
+/// must outlive run(). Complexity per outer iteration: n_tie log n_lidar for the
+/// association + one Schur-complement LM solve.
+class HybridAdjustment {
+public:
+  /// @throws sylva::Error on an empty block or invalid options.
+  HybridAdjustment(ImageBlock& block, HybridAdjustmentOptions options) : b_(block), o_(std::move(options)) {
+    if (b_.photos.empty()) fail("HybridAdjustment: the block has no photos");
+    if (b_.tie_points.empty()) fail("HybridAdjustment: the block has no tie points");
+    if (o_.outer_iterations < 0) fail("HybridAdjustment: outer_iterations must be >= 0, got ", o_.outer_iterations);
+    if (!(o_.sigma_cloud_m > 0.0)) fail("HybridAdjustment: sigma_cloud_m must be > 0, got ", o_.sigma_cloud_m);
+    if (!(o_.gate_m > 0.0)) fail("HybridAdjustment: gate_m must be > 0, got ", o_.gate_m);
+    if (!(o_.sigma_px > 0.0)) fail("HybridAdjustment: sigma_px must be > 0, got ", o_.sigma_px);
+    if (!(o_.sigma_gnss_m.minCoeff() > 0.0)) fail("HybridAdjustment: every sigma_gnss_m must be > 0");
+    for (int g : o_.fixed_groups)
+      if (g < 0 || g >= static_cast<int>(b_.groups.size())) fail("HybridAdjustment: fixed group ", g, " does not exist");
+  }
+
+  /// The LiDAR points (block-local frame), e.g. top_surface(lidar_points_local(cloud, block), 0.5).
+  /// @throws sylva::Error when the points have no point within gate_m of any tie point
+  ///         (checked in run(): "no LiDAR points near the block").
+  void set_lidar(const std::vector<Eigen::Vector3d>& points_local) {
+    lidar_ = &points_local;
+    tree_ = std::make_unique<spatial::KdTree<std::vector<Eigen::Vector3d>, double>>(points_local);
+    normals_.clear();
+  }
+
+  /// Runs the adjustment (see the file comment). `progress(fraction)` returning false
+  /// stops after the current outer iteration (result.message says so).
+  HybridAdjustmentResult run(ProgressFn progress = {}) {
+    using clock = std::chrono::steady_clock;
+    HybridAdjustmentResult res;
+    const bool lidar = o_.use_lidar && o_.outer_iterations > 0;
+    if (lidar && (!tree_ || lidar_->empty())) fail("HybridAdjustment: the LiDAR term is on but no LiDAR points were given");
+    if (o_.triangulate_initial)
+      for (auto& t : b_.tie_points) {
+        Eigen::Vector3d X;
+        if (triangulate(b_, t, X)) t.X_m = X, t.has_position = true;
+      }
+    for (std::size_t t = 0; t < b_.tie_points.size(); ++t)
+      if (!b_.tie_points[t].has_position) fail("HybridAdjustment: tie point ", t, " has no position and cannot be triangulated");
+    load();
+    build();
+    res.initial = stats();
+    const auto t0 = clock::now();
+    if (o_.initial_alignment) solve(o_.initial_max_iterations);
+    res.alignment_seconds = std::chrono::duration<double>(clock::now() - t0).count();
+    res.after_alignment = stats();
+    std::vector<Eigen::Vector3d> aligned(poses_.size());
+    for (std::size_t i = 0; i < poses_.size(); ++i) aligned[i] = centre(i);
+    std::vector<Eigen::Vector3d> prev = aligned;
+    if (lidar && o_.lidar_residual == LidarResidual::point_to_plane) compute_normals();
+    for (int k = 1; k <= o_.outer_iterations; ++k) {
+      const auto ts = clock::now();
+      HybridIteration it;
+      it.iteration = k;
+      if (lidar) {
+        associate();
+        if (k == 1 && pairs_ == 0)
+          fail("HybridAdjustment: no LiDAR points near the block (no tie point has a LiDAR point within gate_m = ", o_.gate_m,
+               " m; is the cloud in the block's frame and area?)");
+      }
+      const auto tsolve = clock::now();
+      it.solver_iterations = solve(o_.solver_max_iterations);
+      it.solve_seconds = std::chrono::duration<double>(clock::now() - tsolve).count();
+      double sum = 0.0, mx = 0.0;
+      for (std::size_t i = 0; i < poses_.size(); ++i) {
+        if (!oriented_[i]) continue;
+        const Eigen::Vector3d c = centre(i);
+        const double d = (c - prev[i]).norm();
+        sum += d;
+        mx = std::max(mx, d);
+        prev[i] = c;
+      }
+      it.mean_camera_displacement_m = sum / static_cast<double>(n_oriented_);
+      it.max_camera_displacement_m = mx;
+      it.stats = stats();
+      it.seconds = std::chrono::duration<double>(clock::now() - ts).count();
+      res.history.push_back(it);
+      if (res.settled_iteration < 0 && it.mean_camera_displacement_m < o_.settle_m) res.settled_iteration = k;
+      if (progress && !progress(static_cast<double>(k) / o_.outer_iterations)) {
+        res.message = "cancelled after outer iteration " + std::to_string(k);
+        break;
+      }
+    }
+    res.final = stats();
+    res.converged = !res.history.empty() && res.history.back().mean_camera_displacement_m < o_.settle_m;
+    if (res.message.empty())
+      res.message = res.converged ? "settled" : (res.history.empty() ? "no outer iterations" : "camera positions still moving");
+    store();
+    res.oriented = oriented_;
+    res.displacement_m.resize(poses_.size());
+    for (std::size_t i = 0; i < poses_.size(); ++i) res.displacement_m[i] = b_.photos[i].pose.centre_m - aligned[i];
+    return res;
+  }
+
+private:
+  void load() {
+    std::vector<int> nobs(b_.photos.size(), 0);
+    for (const auto& t : b_.tie_points)
+      for (const auto& ob : t.observations) nobs[static_cast<std::size_t>(ob.photo)]++;
+    oriented_.assign(b_.photos.size(), 0);
+    n_oriented_ = 0;
+    for (std::size_t i = 0; i < b_.photos.size(); ++i)
+      if (nobs[i] >= o_.min_photo_observations) oriented_[i] = 1, ++n_oriented_;
+    if (n_oriented_ == 0)
+      fail("HybridAdjustment: no photo measures at least min_photo_observations = ", o_.min_photo_observations, " tie points");
+    poses_.resize(b_.photos.size());
+    for (std::size_t i = 0; i < b_.photos.size(); ++i) {
+      const Eigen::Vector3d aa = angle_axis_from_matrix(b_.photos[i].pose.R_cam_world);
+      const Eigen::Vector3d& c = b_.photos[i].pose.centre_m;
+      poses_[i] = {aa.x(), aa.y(), aa.z(), c.x(), c.y(), c.z()};
+    }
+    intr_.resize(b_.groups.size());
+    for (std::size_t g = 0; g < b_.groups.size(); ++g) b_.groups[g].to_array(intr_[g].data());
+    points_.resize(b_.tie_points.size());
+    for (std::size_t t = 0; t < b_.tie_points.size(); ++t) {
+      const Eigen::Vector3d& X = b_.tie_points[t].X_m;
+      points_[t] = {X.x(), X.y(), X.z()};
+    }
+  }
+
+  void store() {
+    for (std::size_t i = 0; i < b_.photos.size(); ++i) {
+      b_.photos[i].pose.R_cam_world = matrix_from_angle_axis(Eigen::Vector3d(poses_[i][0], poses_[i][1], poses_[i][2]));
+      b_.photos[i].pose.centre_m = centre(i);
+    }
+    for (std::size_t g = 0; g < b_.groups.size(); ++g) {
+      PinholeBrown& c = b_.groups[g];
+      const auto& p = intr_[g];
+      c.fx_px = p[0], c.fy_px = p[1], c.cx_px = p[2], c.cy_px = p[3];
+      c.k1 = p[4], c.k2 = p[5], c.k3 = p[6], c.p1 = p[7], c.p2 = p[8];
+    }
+    for (std::size_t t = 0; t < b_.tie_points.size(); ++t) b_.tie_points[t].X_m = Eigen::Vector3d(points_[t][0], points_[t][1], points_[t][2]);
+  }
+
+  Eigen::Vector3d centre(std::size_t i) const { return Eigen::Vector3d(poses_[i][3], poses_[i][4], poses_[i][5]); }
+
+  static ceres::LossFunction* make_loss(Loss l, double scale) {
+    switch (l) {
+      case Loss::huber: return new ceres::HuberLoss(scale);
+      case Loss::cauchy: return new ceres::CauchyLoss(scale);
+      default: return nullptr;
+    }
+  }
+
+  void build() {
+    ceres::Problem::Options po;
+    po.enable_fast_removal = true;
+    problem_ = std::make_unique<ceres::Problem>(po);
+    ceres::LossFunction* rl = make_loss(o_.reprojection_loss, o_.reprojection_loss_scale);
+    std::size_t nobs = 0;
+    active_.assign(b_.tie_points.size(), 0);
+    for (std::size_t t = 0; t < b_.tie_points.size(); ++t) {
+      int n = 0;
+      for (const auto& ob : b_.tie_points[t].observations) n += oriented_[static_cast<std::size_t>(ob.photo)];
+      active_[t] = n >= 2;
+    }
+    for (std::size_t t = 0; t < b_.tie_points.size(); ++t)
+      for (const auto& ob : b_.tie_points[t].observations) {
+        const BlockPhoto& ph = b_.photos[static_cast<std::size_t>(ob.photo)];
+        if (!oriented_[static_cast<std::size_t>(ob.photo)] || !active_[t]) continue;
+        problem_->AddResidualBlock(ReprojectionError::Create(ob.xy_px.x(), ob.xy_px.y(), o_.sigma_px), rl,
+                                   poses_[static_cast<std::size_t>(ob.photo)].data(), intr_[static_cast<std::size_t>(ph.group)].data(),
+                                   points_[t].data());
+        ++nobs;
+      }
+    nobs_ = nobs;
+    for (std::size_t t = 0; t < points_.size(); ++t)
+      if (!active_[t]) {
+        problem_->AddParameterBlock(points_[t].data(), 3);
+        problem_->SetParameterBlockConstant(points_[t].data());
+      }
+    for (std::size_t i = 0; i < b_.photos.size(); ++i) {
+      const BlockPhoto& ph = b_.photos[i];
+      if (!oriented_[i]) continue;
+      if (ph.has_gnss) problem_->AddResidualBlock(GnssError::Create(ph.gnss_m, o_.sigma_gnss_m, o_.lever_arm_cam_m), nullptr, poses_[i].data());
+      if (ph.has_imu && o_.sigma_imu_deg > 0.0)
+        problem_->AddResidualBlock(ImuError::Create(ph.R_imu, o_.sigma_imu_deg * M_PI / 180.0), nullptr, poses_[i].data());
+    }
+    for (std::size_t g = 0; g < intr_.size(); ++g) {
+      if (!problem_->HasParameterBlock(intr_[g].data())) continue;
+      const bool held = o_.fix_intrinsics && o_.fix_distortion;
+      bool group_fixed = held;
+      for (int f : o_.fixed_groups) group_fixed |= f == static_cast<int>(g);
+      if (group_fixed) {
+        problem_->SetParameterBlockConstant(intr_[g].data());
+      } else if (o_.fix_intrinsics) {
+        problem_->SetManifold(intr_[g].data(), new ceres::SubsetManifold(9, {0, 1, 2, 3}));
+      } else if (o_.fix_distortion) {
+        problem_->SetManifold(intr_[g].data(), new ceres::SubsetManifold(9, {4, 5, 6, 7, 8}));
+      }
+    }
+    if (o_.fix_poses)
+      for (auto& p : poses_)
+        if (problem_->HasParameterBlock(p.data())) problem_->SetParameterBlockConstant(p.data());
+    if (o_.fix_tie_points)
+      for (auto& p : points_) problem_->SetParameterBlockConstant(p.data());
+  }
+
+  void compute_normals() {
+    // PCA normal of the 12 nearest LiDAR points (Hoppe et al. 1992), oriented up
+    normals_.resize(lidar_->size());
+    for (std::size_t i = 0; i < lidar_->size(); ++i) {
+      const auto nb = tree_->knn((*lidar_)[i], 12);
+      Eigen::Vector3d m = Eigen::Vector3d::Zero();
+      for (auto j : nb.indices) m += (*lidar_)[j];
+      m /= static_cast<double>(nb.size());
+      Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+      for (auto j : nb.indices) C += ((*lidar_)[j] - m) * ((*lidar_)[j] - m).transpose();
+      Eigen::Vector3d n = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(C).eigenvectors().col(0);
+      if (!n.allFinite() || nb.size() < 3) n = Eigen::Vector3d::UnitZ();
+      if (n.z() < 0) n = -n;
+      normals_[i] = n;
+    }
+  }
+
+  void associate() {
+    for (auto id : lidar_blocks_) problem_->RemoveResidualBlock(id);
+    lidar_blocks_.clear();
+    ceres::LossFunction* ll = make_loss(o_.lidar_loss, o_.lidar_loss_scale);
+    const double g2 = o_.gate_m * o_.gate_m;
+    pairs_ = 0;
+    pair_sq_ = 0.0;
+    bool used_loss = false;
+    for (std::size_t t = 0; t < points_.size(); ++t) {
+      if (!active_[t]) continue;
+      const Eigen::Vector3d X(points_[t][0], points_[t][1], points_[t][2]);
+      const auto nn = tree_->nearest(X);
+      if (!(nn.sq_dist <= g2)) continue;
+      const Eigen::Vector3d& Y = (*lidar_)[nn.index];
+      ceres::CostFunction* cf = o_.lidar_residual == LidarResidual::point_to_plane
+                                    ? PointToPlaneError::Create(Y, normals_[nn.index], o_.sigma_cloud_m)
+                                    : PointToCloudError::Create(Y, o_.sigma_cloud_m);
+      lidar_blocks_.push_back(problem_->AddResidualBlock(cf, ll, points_[t].data()));
+      used_loss = ll != nullptr;
+      ++pairs_;
+      pair_sq_ += nn.sq_dist;
+    }
+    if (ll && !used_loss) delete ll;
+  }
+
+  int solve(int max_iterations) {
+    ceres::Solver::Options so;
+    const bool big = static_cast<int>(poses_.size()) > o_.iterative_schur_above_photos;
+    so.linear_solver_type = big ? ceres::ITERATIVE_SCHUR : ceres::SPARSE_SCHUR;
+    if (big) so.preconditioner_type = ceres::SCHUR_JACOBI;
+    so.max_num_iterations = max_iterations;
+    so.function_tolerance = o_.function_tolerance;
+    so.num_threads = o_.threads;
+    so.logging_type = ceres::SILENT;
+    auto* ord = new ceres::ParameterBlockOrdering;
+    for (auto& p : points_) ord->AddElementToGroup(p.data(), 0);
+    for (auto& p : poses_)
+      if (problem_->HasParameterBlock(p.data())) ord->AddElementToGroup(p.data(), 1);
+    for (auto& p : intr_)
+      if (problem_->HasParameterBlock(p.data())) ord->AddElementToGroup(p.data(), 1);
+    so.linear_solver_ordering.reset(ord);
+    ceres::Solver::Summary s;
+    ceres::Solve(so, problem_.get(), &s);
+    return static_cast<int>(s.iterations.size()) - 1;
+  }
+
+  BlockStats stats() const {
+    BlockStats s;
+    double r2 = 0.0;
+    std::size_t n = 0;
+    for (std::size_t t = 0; t < b_.tie_points.size(); ++t)
+      for (const auto& ob : b_.tie_points[t].observations) {
+        const BlockPhoto& ph = b_.photos[static_cast<std::size_t>(ob.photo)];
+        if (!oriented_[static_cast<std::size_t>(ob.photo)] || !active_[t]) continue;
+        double uv[2];
+        if (!project(poses_[static_cast<std::size_t>(ob.photo)].data(), intr_[static_cast<std::size_t>(ph.group)].data(), points_[t].data(), uv))
+          continue;
+        r2 += (uv[0] - ob.xy_px.x()) * (uv[0] - ob.xy_px.x()) + (uv[1] - ob.xy_px.y()) * (uv[1] - ob.xy_px.y());
+        ++n;
+      }
+    s.observations = n;
+    s.rms_reprojection_px = n ? std::sqrt(r2 / (2.0 * n)) : 0.0;
+    double g2 = 0.0, h2 = 0.0;
+    std::size_t ng = 0;
+    for (std::size_t i = 0; i < b_.photos.size(); ++i) {
+      if (!b_.photos[i].has_gnss || !oriented_[i]) continue;
+      double ant[3];
+      GnssError(b_.photos[i].gnss_m, Eigen::Vector3d::Ones(), o_.lever_arm_cam_m)(poses_[i].data(), ant);
+      g2 += ant[0] * ant[0] + ant[1] * ant[1] + ant[2] * ant[2];
+      h2 += ant[0] * ant[0] + ant[1] * ant[1];
+      ++ng;
+    }
+    s.rms_gnss_m = ng ? std::sqrt(g2 / ng) : 0.0;
+    s.rms_gnss_horizontal_m = ng ? std::sqrt(h2 / ng) : 0.0;
+    s.oriented_photos = n_oriented_;
+    s.lidar_pairs = pairs_;
+    if (pairs_ > 0 && tree_) {
+      double l2 = 0.0;
+      std::size_t m = 0;
+      const double g2m = o_.gate_m * o_.gate_m;
+      for (std::size_t t = 0; t < points_.size(); ++t) {
+        if (!active_[t]) continue;
+        const auto& p = points_[t];
+        const auto nn = tree_->nearest(Eigen::Vector3d(p[0], p[1], p[2]));
+        if (nn.sq_dist <= g2m) l2 += nn.sq_dist, ++m;
+      }
+      s.rms_lidar_m = m ? std::sqrt(l2 / m) : 0.0;
+    }
+    return s;
+  }
+
+  ImageBlock& b_;
+  HybridAdjustmentOptions o_;
+  const std::vector<Eigen::Vector3d>* lidar_ = nullptr;
+  std::unique_ptr<spatial::KdTree<std::vector<Eigen::Vector3d>, double>> tree_;
+  std::vector<Eigen::Vector3d> normals_;
+  std::vector<std::array<double, 6>> poses_;
+  std::vector<std::array<double, 9>> intr_;
+  std::vector<std::array<double, 3>> points_;
+  std::unique_ptr<ceres::Problem> problem_;
+  std::vector<ceres::ResidualBlockId> lidar_blocks_;
+  std::vector<char> oriented_, active_;
+  std::size_t n_oriented_ = 0;
+  std::size_t nobs_ = 0, pairs_ = 0;
+  double pair_sq_ = 0.0;
+};
+
+}  // namespace sylva::ba
