@@ -11,7 +11,9 @@
 ///   void fit_minimal(const std::vector<int>& sample,     // s indices -> 0..n models
 ///                    std::vector<Model>& models) const;
 ///   bool fit_nonminimal(const std::vector<int>& inliers, // >= s indices -> 1 model
-///                       Model& model) const;             // (least squares; false = failed)
+///                       Model& model) const;             // (least squares; false = failed;
+///                                                        //  on entry: the current best model,
+///                                                        //  an initial guess for iterative fits)
 ///   double residual_sq(const Model& m, std::size_t i) const;  // squared error of point i
 /// ```
 /// (residuals in the estimator's own unit; the threshold below is in that unit).
@@ -209,7 +211,7 @@ RansacResult<typename Estimator::Model> ransac(const Estimator& est, const Ransa
       if (opts.local_optimization && static_cast<int>(best_inl.size()) > s) {
         ++res.local_optimizations;
         for (int k = 0; k < opts.local_iterations; ++k) {
-          Model refit;
+          Model refit = best;
           if (!est.fit_nonminimal(best_inl, refit)) break;
           const double c2 = detail::score(est, refit, t2, &inl);
           if (!(c2 < best_cost)) break;
@@ -229,7 +231,7 @@ RansacResult<typename Estimator::Model> ransac(const Estimator& est, const Ransa
     return res;
   }
   if (opts.final_refit && static_cast<int>(best_inl.size()) > s) {
-    Model refit;
+    Model refit = best;
     if (est.fit_nonminimal(best_inl, refit)) {
       const double c2 = detail::score(est, refit, t2, &inl);
       if (c2 <= best_cost) {

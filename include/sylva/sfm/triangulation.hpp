@@ -116,6 +116,8 @@ inline bool triangulate_dlt(const std::vector<Pose>& poses, const std::vector<Ei
     if (nr > 0.0) A.row(r) /= nr;
   }
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
+  // a null space of dimension > 1 (coincident rays): no unique point
+  if (!(svd.singularValues()[2] > 1e-12 * svd.singularValues()[0])) return false;
   const Eigen::Vector4d h = svd.matrixV().col(3);
   const double scale = h.head<3>().norm();
   if (!(std::abs(h[3]) > 1e-12 * scale)) return false;
