@@ -422,3 +422,53 @@ TEST_CASE("BlocksExchange reader: errors name the file, the line and the element
   CHECK(error_of(hpr) == doctest::Contains("<Heading> rotations are not supported"));
   CHECK_THROWS_WITH(read_blocks_exchange("/nonexistent/block.xml"), "/nonexistent/block.xml: cannot open for reading");
 }
+
+TEST_CASE("BlocksExchange reader: 3000 seeded mutations of a valid block never crash; what reads writes back stably") {
+  // Oracle: every input either reads or throws sylva::Error naming the source; a model
+  // that reads (and writes) is a fixed point: read(write(m)) writes the same text.
+  const std::string base = k_hand;
+  std::uint64_t s = 0x9e3779b97f4a7c15ull;
+  auto rnd = [&](std::size_t n) {
+    s ^= s << 13;
+    s ^= s >> 7;
+    s ^= s << 17;
+    return static_cast<std::size_t>(s % n);
+  };
+  const std::string alphabet = "<>/&;#x0123456789.-e \n\"'=ABCMPhotoIdTiePoint";
+  std::size_t read_ok = 0, errors = 0, unstable = 0, bad_message = 0;
+  for (int it = 0; it < 3000; ++it) {
+    std::string x = base;
+    const int edits = 1 + static_cast<int>(rnd(4));
+    for (int e = 0; e < edits; ++e) {
+      const std::size_t pos = rnd(x.size());
+      switch (rnd(4)) {
+        case 0: x.erase(pos, 1 + rnd(12)); break;
+        case 1: x.insert(pos, 1, alphabet[rnd(alphabet.size())]); break;
+        case 2: x.insert(pos, x.substr(rnd(x.size()), rnd(60))); break;
+        default: x[pos] = alphabet[rnd(alphabet.size())]; break;
+      }
+    }
+    try {
+      const BlocksExchange b = parse_blocks_exchange(x, "m.xml");
+      std::string w1;
+      try {
+        w1 = to_xml(b);
+      } catch (const sylva::Error&) {
+        ++errors;  // e.g. a character reference to a control character
+        continue;
+      }
+      ++read_ok;
+      const std::string w2 = to_xml(parse_blocks_exchange(w1, "w1.xml"));
+      unstable += w1 != w2;
+    } catch (const sylva::Error& e) {
+      ++errors;
+      bad_message += std::string(e.what()).rfind("m.xml", 0) != 0;
+    }
+  }
+  MESSAGE(read_ok, " mutants read, ", errors, " rejected");
+  CHECK(read_ok + errors == 3000);
+  CHECK(read_ok > 100);  // the mutations are not all fatal
+  CHECK(errors > 100);
+  CHECK(unstable == 0);
+  CHECK(bad_message == 0);
+}

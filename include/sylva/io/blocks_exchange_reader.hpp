@@ -56,6 +56,8 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <string_view>
+#include <unordered_set>
 #include <vector>
 
 namespace sylva::io {
@@ -170,34 +172,34 @@ private:
   }
 
   // ---- values -------------------------------------------------------------------
-  static std::string trimmed(const pugi::xml_node& e) {
-    std::string s = e.child_value();
-    const auto b = s.find_first_not_of(" \t\r\n");
-    if (b == std::string::npos) return {};
-    const auto en = s.find_last_not_of(" \t\r\n");
-    return s.substr(b, en - b + 1);
+  static std::string_view trimmed_view(const pugi::xml_node& e) {
+    std::string_view s = e.child_value();
+    while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '\r' || s.front() == '\n')) s.remove_prefix(1);
+    while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r' || s.back() == '\n')) s.remove_suffix(1);
+    return s;
   }
+  static std::string trimmed(const pugi::xml_node& e) { return std::string(trimmed_view(e)); }
   double number(const pugi::xml_node& e) const {
-    const std::string s = trimmed(e);
+    const std::string_view s = trimmed_view(e);
     double v = 0.0;
     const char* first = s.data();
+    const char* last = s.data() + s.size();
     if (!s.empty() && s[0] == '+') ++first;
-    const auto r = std::from_chars(first, s.data() + s.size(), v);
-    if (s.empty() || r.ec != std::errc() || r.ptr != s.data() + s.size())
-      err(e, "'" + s + "' is not a number");
-    if (!std::isfinite(v)) err(e, "'" + s + "' is not a finite number");
+    const auto r = std::from_chars(first, last, v);
+    if (s.empty() || r.ec != std::errc() || r.ptr != last) err(e, "'" + std::string(s) + "' is not a number");
+    if (!std::isfinite(v)) err(e, "'" + std::string(s) + "' is not a finite number");
     return v;
   }
   int integer(const pugi::xml_node& e) const {
-    const std::string s = trimmed(e);
+    const std::string_view s = trimmed_view(e);
     long long v = 0;
     const char* first = s.data();
+    const char* last = s.data() + s.size();
     if (!s.empty() && s[0] == '+') ++first;
-    const auto r = std::from_chars(first, s.data() + s.size(), v);
-    if (s.empty() || r.ec != std::errc() || r.ptr != s.data() + s.size())
-      err(e, "'" + s + "' is not an integer");
+    const auto r = std::from_chars(first, last, v);
+    if (s.empty() || r.ec != std::errc() || r.ptr != last) err(e, "'" + std::string(s) + "' is not an integer");
     if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
-      err(e, "'" + s + "' is out of the integer range");
+      err(e, "'" + std::string(s) + "' is out of the integer range");
     return static_cast<int>(v);
   }
   bool boolean(const pugi::xml_node& e) const {
@@ -514,8 +516,8 @@ private:
     q.has_rotation = true;
   }
 
-  BlocksExchangeMeasurement read_measurement(const pugi::xml_node& m, std::set<int>& seen, const char* what,
-                                             std::vector<XmlUnknown>& unknown, std::size_t index) {
+  BlocksExchangeMeasurement read_measurement(const pugi::xml_node& m, const std::vector<BlocksExchangeMeasurement>& seen,
+                                             const char* what, std::vector<XmlUnknown>& unknown, std::size_t index) {
     BlocksExchangeMeasurement out;
     const pugi::xml_node id = required(m, "PhotoId");
     out.photo_id = integer(id);
@@ -526,14 +528,13 @@ private:
     if (!photo_ids_.count(out.photo_id))
       err(id, cat("measurement refers to photo id ", out.photo_id, ", which is not defined in the block (",
                   photo_ids_.size(), " photos)"));
-    if (!seen.insert(out.photo_id).second)
-      err(id, cat(what, " has two measurements in photo ", out.photo_id));
+    for (const auto& o : seen)
+      if (o.photo_id == out.photo_id) err(id, cat(what, " has two measurements in photo ", out.photo_id));
     return out;
   }
 
   BlocksExchangeTiePoint read_tie_point(const pugi::xml_node& t) {
     BlocksExchangeTiePoint out;
-    std::set<int> seen;
     children(t, "", out.unknown, [&](const pugi::xml_node& c, const std::string& n) {
       if (n == "Name") {
         out.name = c.child_value();
@@ -546,7 +547,7 @@ private:
         out.color_rgb = Eigen::Vector3d(number(required(c, "Red")), number(required(c, "Green")), number(required(c, "Blue")));
         leaf(c, "Color", out.unknown, {"Red", "Green", "Blue"}, [](const pugi::xml_node&, const std::string&) {});
       } else if (n == "Measurement") {
-        out.measurements.push_back(read_measurement(c, seen, "tie point", out.unknown, out.measurements.size()));
+        out.measurements.push_back(read_measurement(c, out.measurements, "tie point", out.unknown, out.measurements.size()));
       } else {
         return false;
       }
@@ -560,7 +561,6 @@ private:
     XmlKeep& k = out.keep;
     k.from_file = true;
     out.has_position = false;
-    std::set<int> seen;
     children(p, "", k.unknown, [&](const pugi::xml_node& c, const std::string& n) {
       if (n == "Name") {
         out.name = c.child_value();
@@ -577,7 +577,7 @@ private:
         out.position = xyz(c);
         leaf(c, "Position", k.unknown, {"x", "y", "z"}, [](const pugi::xml_node&, const std::string&) {});
       } else if (n == "Measurement") {
-        out.measurements.push_back(read_measurement(c, seen, "control point", k.unknown, out.measurements.size()));
+        out.measurements.push_back(read_measurement(c, out.measurements, "control point", k.unknown, out.measurements.size()));
         return true;
       } else {
         return false;
@@ -591,7 +591,7 @@ private:
   const std::string& text_;
   std::string source_;
   BlocksExchangeReadOptions opts_;
-  std::set<int> photo_ids_;
+  std::unordered_set<int> photo_ids_;
   pugi::xml_node block_srs_node_;
   std::vector<std::pair<int, pugi::xml_node>> metadata_srs_;
   std::size_t dropped_ = 0;

@@ -37,8 +37,9 @@ namespace sylva::io::detail {
 
 /// Appends `text` to `out` with &, <, >, " and ' escaped. Characters XML 1.0 forbids
 /// (C0 controls other than tab, newline, carriage return) throw sylva::Error naming
-/// `what`.
-inline void xml_escape(std::string& out, const std::string& text, const std::string& what) {
+/// what `what()` returns (called only then, so building the name costs nothing).
+template <class What>
+void xml_escape_lazy(std::string& out, const std::string& text, const What& what) {
   for (unsigned char c : text) {
     switch (c) {
       case '&': out += "&amp;"; break;
@@ -49,19 +50,33 @@ inline void xml_escape(std::string& out, const std::string& text, const std::str
       case '\r': out += "&#13;"; break;  // kept through XML end-of-line normalisation
       default:
         if (c < 0x20 && c != '\t' && c != '\n')
-          fail(what, ": character 0x", "0123456789abcdef"[c >> 4], "0123456789abcdef"[c & 15], " cannot be written in XML");
+          fail(what(), ": character 0x", "0123456789abcdef"[c >> 4], "0123456789abcdef"[c & 15], " cannot be written in XML");
         out += static_cast<char>(c);
     }
   }
 }
 
+/// xml_escape_lazy with a fixed name `what` for messages.
+inline void xml_escape(std::string& out, const std::string& text, const std::string& what) {
+  xml_escape_lazy(out, text, [&] { return what; });
+}
+
+/// Appends the shortest decimal text that reads back as the same double
+/// (std::to_chars). @throws sylva::Error for NaN or infinity, naming `what()`.
+template <class What>
+void xml_number_lazy(std::string& out, double v, const What& what) {
+  if (!std::isfinite(v)) fail(what(), ": value is not finite (", v, ")");
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, r.ptr);
+}
+
 /// Shortest decimal text that reads back as the same double (std::to_chars).
 /// @throws sylva::Error for NaN or infinity, naming `what`.
 inline std::string xml_number(double v, const std::string& what) {
-  if (!std::isfinite(v)) fail(what, ": value is not finite (", v, ")");
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
+  std::string s;
+  xml_number_lazy(s, v, [&] { return what; });
+  return s;
 }
 
 /// Builds an indented XML document in memory, or streams it to `sink` (flushed in
@@ -79,7 +94,7 @@ public:
       out_ += ' ';
       out_ += k;
       out_ += "=\"";
-      xml_escape(out_, v, name + "/@" + k);
+      xml_escape_lazy(out_, v, [&] { return name + "/@" + k; });
       out_ += '"';
     }
     out_ += ">\n";
@@ -138,14 +153,23 @@ public:
   }
   /// <name>text</name> on one line.
   void text(const std::string& name, const std::string& value) {
-    indent();
-    out_ += '<' + name + '>';
-    xml_escape(out_, value, path() + "/" + name);
-    out_ += "</" + name + ">\n";
-    child_done(name);
+    open_leaf(name);
+    xml_escape_lazy(out_, value, [&] { return path() + "/" + name; });
+    close_leaf(name);
   }
-  void number(const std::string& name, double v) { text(name, xml_number(v, path() + "/" + name)); }
-  void integer(const std::string& name, long long v) { text(name, std::to_string(v)); }
+  /// <name>number</name>, shortest round-trip text. @throws sylva::Error if not finite.
+  void number(const std::string& name, double v) {
+    open_leaf(name);
+    xml_number_lazy(out_, v, [&] { return path() + "/" + name; });
+    close_leaf(name);
+  }
+  void integer(const std::string& name, long long v) {
+    open_leaf(name);
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof buf, v);
+    out_.append(buf, r.ptr);
+    close_leaf(name);
+  }
   /// <name/>.
   void empty(const std::string& name) {
     indent();
@@ -177,6 +201,18 @@ private:
     std::vector<char> done;
   };
   void indent() { out_.append(frames_.size(), '\t'); }
+  void open_leaf(const std::string& name) {
+    indent();
+    out_ += '<';
+    out_ += name;
+    out_ += '>';
+  }
+  void close_leaf(const std::string& name) {
+    out_ += "</";
+    out_ += name;
+    out_ += ">\n";
+    child_done(name);
+  }
   void raw(Owner& o, std::size_t i) {
     o.done[i] = 1;
     indent();
