@@ -167,7 +167,7 @@ TEST_CASE("BlocksExchange reader: the real Orientations.xml (3.2, BulkPhotos) re
   }
   CHECK(b.control_points.empty());
   CHECK(rep.unknown_elements == 1);  // <PositioningConstraints/>
-  CHECK(b.photo_count() == 7);
+  CHECK(b.photo_count() == 0);  // photogroup photos only
   const std::string out = to_xml(b);
   CHECK(canonical(out) == canonical(slurp(path)));
   // and through a file

@@ -180,9 +180,10 @@ struct BlocksExchange {
   /// "Block/TiePoints"; present names are paths from the root ("Block/Description").
   XmlKeep keep;
 
-  /// Number of photos in all photogroups and in BulkPhotos. O(photogroups).
+  /// Number of photos in the photogroups (BulkPhotos, which have no camera model, are
+  /// not counted: see bulk_photos.size()). O(photogroups).
   std::size_t photo_count() const {
-    std::size_t n = bulk_photos.size();
+    std::size_t n = 0;
     for (const auto& g : photogroups) n += g.photos.size();
     return n;
   }
