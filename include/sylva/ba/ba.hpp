@@ -6,3 +6,4 @@
 #include "sylva/ba/cost_functions.hpp"
 #include "sylva/ba/hybrid_adjustment.hpp"
 #include "sylva/ba/solve_problem.hpp"
+#include "sylva/ba/svg_displacement.hpp"
