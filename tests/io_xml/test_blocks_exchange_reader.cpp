@@ -13,6 +13,11 @@
 #include <sstream>
 #include <string>
 
+// The fuzz target's properties (see tests/fuzz/fuzz_blocks_exchange.cpp), replayed here.
+#define LLVMFuzzerTestOneInput sylva_test_fuzz_blocks_exchange_one_input
+#include "fuzz/fuzz_blocks_exchange.cpp"
+#undef LLVMFuzzerTestOneInput
+
 using namespace sylva::io;
 
 namespace {
@@ -471,4 +476,23 @@ TEST_CASE("BlocksExchange reader: 3000 seeded mutations of a valid block never c
   CHECK(errors > 100);
   CHECK(unstable == 0);
   CHECK(bad_message == 0);
+}
+
+TEST_CASE("fuzz target fuzz_blocks_exchange: seeds and a found input replay cleanly") {
+  auto run = [](char mode, const std::string& body) {
+    const std::string in = std::string(1, mode) + body;
+    return sylva_test_fuzz_blocks_exchange_one_input(reinterpret_cast<const std::uint8_t*>(in.data()), in.size());
+  };
+  CHECK(run(0, k_hand) == 0);
+  CHECK(run(0, slurp(std::string(SYLVA_DATA_DIR) + "/bentley_xml_samples/Orientations.xml")) == 0);
+  const std::string cams = "1 SIMPLE_PINHOLE 640 480 500 320.5 240.5\n";
+  const std::string pts = "1 1.5 2.5 3.5 255 128 0 0.25 1 0 2 0\n";
+  CHECK(run(1, cams + '\0' + "1 1 0 0 0 0 0 10 1 a.jpg\n10.5 20.5 1\n2 1 0 0 0 1 2 3 1 b.jpg\n100.5 200.5 1\n" + '\0' + pts) == 0);
+  // found by the fuzzer: an image name with a control character (COLMAP reads it, the
+  // XML writer refuses it with sylva::Error, which the target must catch)
+  CHECK(run(1, cams + '\0' + "1 1 0 0 0 0 0 10 1 a.jpg\n10.5 20.5 1\n2 1 0 0 0 1 2 3 1 b.j\x11pg\n100.5 200.5 1\n" + '\0' + pts) == 0);
+  // and the pieces it checks: the XML writer's message for that name
+  BlocksExchange b = parse_blocks_exchange(k_hand);
+  b.photogroups[0].photos[0].image_path = "b.j\x11pg";
+  CHECK_THROWS_WITH(to_xml(b), "BlocksExchange/Block/Photogroups/Photogroup/Photo/ImagePath: character 0x11 cannot be written in XML");
 }

@@ -90,11 +90,11 @@ public:
     indent();
     out_ += '<';
     out_ += name;
-    for (const auto& [k, v] : attrs) {
+    for (const auto& kv : attrs) {
       out_ += ' ';
-      out_ += k;
+      out_ += kv.first;
       out_ += "=\"";
-      xml_escape_lazy(out_, v, [&] { return name + "/@" + k; });
+      xml_escape_lazy(out_, kv.second, [&] { return name + "/@" + kv.first; });
       out_ += '"';
     }
     out_ += ">\n";
