@@ -70,14 +70,14 @@ struct XmlKeep {
 
 /// A spatial reference system of the file.
 struct BlocksExchangeSrs {
-  int id = 0;
-  std::string name;
+  int id = 0;              ///< referenced by Block/SRSId and Pose/Metadata/SRSId
+  std::string name;        ///< human-readable name
   std::string definition;  ///< "EPSG:3067", WKT or PROJ text
 };
 
 /// Brown distortion coefficients (see the file comment for the convention).
 struct BlocksExchangeDistortion {
-  double k1 = 0.0, k2 = 0.0, k3 = 0.0, p1 = 0.0, p2 = 0.0;
+  double k1 = 0.0, k2 = 0.0, k3 = 0.0, p1 = 0.0, p2 = 0.0;  ///< radial k1..k3, tangential p1, p2 (OpenCV order)
 };
 
 /// How a pose rotation is written.
@@ -88,11 +88,11 @@ enum class BlocksExchangeRotationForm {
 
 /// Exterior orientation of a photo; each part is optional.
 struct BlocksExchangePose {
-  bool has_rotation = false;
+  bool has_rotation = false;  ///< whether Pose/Rotation is present
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  ///< M: world -> camera axes
-  bool has_centre = false;
+  bool has_centre = false;  ///< whether Pose/Center is present
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();        ///< camera centre in the block SRS, m
-  bool has_metadata_centre = false;
+  bool has_metadata_centre = false;  ///< whether Pose/Metadata/Center is present
   Eigen::Vector3d metadata_centre = Eigen::Vector3d::Zero();  ///< navigation prior (GNSS), block SRS
   int metadata_srs_id = -1;                                   ///< -1: not written (the block SRS)
   BlocksExchangeRotationForm rotation_form = BlocksExchangeRotationForm::matrix;  ///< form to write
@@ -102,37 +102,37 @@ struct BlocksExchangePose {
 /// One photo.
 struct BlocksExchangePhoto {
   int id = 0;                ///< unique over the whole block
-  std::string image_path;
+  std::string image_path;  ///< ImagePath (relative to BaseImagePath or absolute)
   std::string mask_path;     ///< empty: none
   int component = -1;        ///< -1: not written (1 = main component)
-  BlocksExchangePose pose;
+  BlocksExchangePose pose;  ///< exterior orientation
   double near_depth_m = -1.0, median_depth_m = -1.0, far_depth_m = -1.0;  ///< < 0: not written
   XmlKeep keep;              ///< unknown children, also inside Pose (round trip)
 };
 
 /// Photos of one physical camera with identical intrinsics.
 struct BlocksExchangePhotogroup {
-  std::string name;
-  int width_px = 0, height_px = 0;
-  std::string camera_model_type = "Perspective";
+  std::string name;  ///< Name; empty: not written
+  int width_px = 0, height_px = 0;  ///< ImageDimensions, px (> 0)
+  std::string camera_model_type = "Perspective";  ///< CameraModelType (Perspective, Fisheye)
   std::string camera_model_band;     ///< e.g. "Visible"; empty: not written
   double focal_length_mm = 0.0;      ///< 0: not written
   double sensor_size_mm = 0.0;       ///< largest sensor dimension; 0: not written
   double focal_length_px = 0.0;      ///< 0: not written (the reader derives it when absent, see there)
-  std::string camera_orientation = "XRightYDown";
-  bool has_principal_point = false;
-  Eigen::Vector2d principal_point_px = Eigen::Vector2d::Zero();
-  bool has_distortion = false;
-  BlocksExchangeDistortion distortion;
-  double aspect_ratio = 1.0;
-  double skew = 0.0;
-  std::vector<BlocksExchangePhoto> photos;
+  std::string camera_orientation = "XRightYDown";  ///< axes of the camera frame M maps into
+  bool has_principal_point = false;  ///< whether PrincipalPoint is present (else: image centre)
+  Eigen::Vector2d principal_point_px = Eigen::Vector2d::Zero();  ///< px, origin at the centre of the top-left pixel
+  bool has_distortion = false;  ///< whether Distortion is present
+  BlocksExchangeDistortion distortion;  ///< Brown coefficients
+  double aspect_ratio = 1.0;  ///< AspectRatio: fy = fx · aspect_ratio
+  double skew = 0.0;  ///< Skew (sylva's camera model assumes 0)
+  std::vector<BlocksExchangePhoto> photos;  ///< the photos taken with this camera
   XmlKeep keep;                      ///< present optional children, unknown children (round trip)
 };
 
 /// An image observation of a tie or control point.
 struct BlocksExchangeMeasurement {
-  int photo_id = 0;
+  int photo_id = 0;  ///< Id of the photo measured in
   Eigen::Vector2d xy_px = Eigen::Vector2d::Zero();  ///< origin at the centre of the top-left pixel
   std::string type;                                 ///< "User", "Automatic" or empty (not written)
 };
@@ -140,39 +140,39 @@ struct BlocksExchangeMeasurement {
 /// A tie point: optional 3D position and colour, two or more measurements.
 struct BlocksExchangeTiePoint {
   std::string name;  ///< empty: not written
-  bool has_position = false;
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();
-  bool has_color = false;
+  bool has_position = false;  ///< whether Position is present
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< block SRS, m
+  bool has_color = false;  ///< whether Color is present
   Eigen::Vector3d color_rgb = Eigen::Vector3d::Zero();  ///< 0..1
-  std::vector<BlocksExchangeMeasurement> measurements;
+  std::vector<BlocksExchangeMeasurement> measurements;  ///< image observations
   std::vector<XmlUnknown> unknown;  ///< unknown children, also inside its Measurements (round trip)
 };
 
 /// A surveyed control (or check) point.
 struct BlocksExchangeControlPoint {
-  std::string name;
+  std::string name;  ///< Name of the surveyed point
   std::string category = "Full";   ///< Full, Horizontal or Vertical
-  bool check_point = false;
-  bool has_position = true;
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  bool check_point = false;  ///< CheckPoint: used for checking only, not in the adjustment
+  bool has_position = true;  ///< whether Position is present
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< block SRS, m
   double horizontal_accuracy_m = -1.0, vertical_accuracy_m = -1.0;  ///< < 0: not written
-  std::vector<BlocksExchangeMeasurement> measurements;
+  std::vector<BlocksExchangeMeasurement> measurements;  ///< image observations
   XmlKeep keep;                    ///< present optional children, unknown children (also in Measurements)
 };
 
 /// A BlocksExchange document with one block.
 struct BlocksExchange {
   std::string version = "3.2";       ///< the root's `version` attribute; empty: not written
-  std::vector<BlocksExchangeSrs> srs;
+  std::vector<BlocksExchangeSrs> srs;  ///< SpatialReferenceSystems
   std::string base_image_path;       ///< empty: not written
-  std::string block_name = "Block_1";
-  std::string block_description;
+  std::string block_name = "Block_1";  ///< Block/Name
+  std::string block_description;  ///< Block/Description; empty: not written
   std::string block_type;            ///< "Aerial", "Nadir", ... empty: not written
   int srs_id = -1;                   ///< SRS of the block; -1: local Cartesian (not written)
-  std::vector<BlocksExchangePhotogroup> photogroups;
+  std::vector<BlocksExchangePhotogroup> photogroups;  ///< Block/Photogroups
   std::vector<BlocksExchangePhoto> bulk_photos;  ///< Block/BulkPhotos: photos without photogroup
-  std::vector<BlocksExchangeControlPoint> control_points;
-  std::vector<BlocksExchangeTiePoint> tie_points;
+  std::vector<BlocksExchangeControlPoint> control_points;  ///< Block/ControlPoints
+  std::vector<BlocksExchangeTiePoint> tie_points;  ///< Block/TiePoints
   std::vector<std::pair<std::string, std::string>> root_attributes;  ///< other attributes of the root, in order
   /// Round trip of the root element, the SRS list and the single-instance containers:
   /// unknowns with parent "", "SpatialReferenceSystems", "SpatialReferenceSystems/SRS[k]",

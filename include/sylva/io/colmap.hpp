@@ -57,9 +57,9 @@ namespace sylva::io {
 
 /// One camera (intrinsics) of a COLMAP model.
 struct ColmapCamera {
-  std::uint32_t camera_id = 1;
+  std::uint32_t camera_id = 1;     ///< unique in the model
   std::string model = "PINHOLE";  ///< COLMAP model name (see the file comment)
-  int width_px = 0, height_px = 0;
+  int width_px = 0, height_px = 0;  ///< image size, px
   /// Parameters in COLMAP's order for `model`; cx, cy in sylva's pixel convention
   /// (centre of the top-left pixel = (0, 0)).
   std::vector<double> params;
@@ -73,12 +73,12 @@ struct ColmapPoint2D {
 
 /// One registered image.
 struct ColmapImage {
-  std::uint32_t image_id = 1;
+  std::uint32_t image_id = 1;  ///< unique in the model (= BlocksExchange photo id in the conversions)
   Eigen::Quaterniond q_cam_world = Eigen::Quaterniond::Identity();  ///< world → camera rotation (QW QX QY QZ)
   Eigen::Vector3d t_cam_world = Eigen::Vector3d::Zero();            ///< p_cam = R p_world + t, m
-  std::uint32_t camera_id = 1;
+  std::uint32_t camera_id = 1;                                      ///< its camera
   std::string name;                                                 ///< image file name, no whitespace
-  std::vector<ColmapPoint2D> points2d;
+  std::vector<ColmapPoint2D> points2d;                              ///< features, indexed by POINT2D_IDX
 
   /// Camera centre in the world frame, C = −Rᵀ t.
   Eigen::Vector3d centre_world() const { return -(q_cam_world.normalized().toRotationMatrix().transpose() * t_cam_world); }
@@ -86,24 +86,24 @@ struct ColmapImage {
 
 /// One element of a 3D point's track.
 struct ColmapTrackElement {
-  std::uint32_t image_id = 0;
+  std::uint32_t image_id = 0;     ///< the observing image
   std::uint32_t point2d_idx = 0;  ///< 0-based index into that image's points2d
 };
 
 /// A triangulated point.
 struct ColmapPoint3D {
-  std::int64_t point3d_id = 1;
-  Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
+  std::int64_t point3d_id = 1;                    ///< unique in the model
+  Eigen::Vector3d xyz = Eigen::Vector3d::Zero();  ///< world frame, m
   std::array<int, 3> rgb{{0, 0, 0}};  ///< 0..255
   double error_px = 0.0;              ///< mean reprojection error; −1 if unknown
-  std::vector<ColmapTrackElement> track;
+  std::vector<ColmapTrackElement> track;  ///< the observations
 };
 
 /// A COLMAP sparse model (cameras, images, points in file order).
 struct ColmapModel {
-  std::vector<ColmapCamera> cameras;
-  std::vector<ColmapImage> images;
-  std::vector<ColmapPoint3D> points3d;
+  std::vector<ColmapCamera> cameras;   ///< cameras.txt
+  std::vector<ColmapImage> images;     ///< images.txt
+  std::vector<ColmapPoint3D> points3d; ///< points3D.txt
 };
 
 /// @brief Number of parameters of a COLMAP camera model, or −1 if the name is unknown.
