@@ -14,8 +14,8 @@
 /// compressed in layers (compressor 3, items POINT14, RGB14, RGBNIR14, BYTE14 of
 /// version 3; LASzip for LAS 1.4 and COPC, see copc.hpp); fixed and variable chunk
 /// sizes, the chunk table (also the "offset -1" form of streaming writers).
-/// Encoding (LazWriter): point formats 0-3 (version-2 items, fixed chunk size).
-/// Not supported: encoding 6-8, the non-chunked compressor 1, items of other
+/// Encoding (LazWriter): point formats 0-3 (version-2 items) and 6-8 (layered
+/// version-3 items), fixed chunk size. Not supported: the non-chunked compressor 1, items of other
 /// versions, waveform items; they are refused with an error naming the item.
 ///
 /// The decoded points are exactly those of the uncompressed file (every field,
@@ -111,8 +111,8 @@ struct LazWriteOptions : LasWriteOptions {
   std::uint32_t chunk_size = 50000;
 };
 
-/// @brief Streaming LAZ writer (point formats 0-3, LASzip point-wise compression
-///        with version-2 items): points arrive in any pieces, every `chunk_size`
+/// @brief Streaming LAZ writer (point formats 0-3: LASzip point-wise compression with
+///        version-2 items; 6-8: layered compression with version-3 items): points arrive in any pieces, every `chunk_size`
 ///        points are compressed into a chunk; close() writes the chunk table and
 ///        renames the file into place.
 ///
@@ -120,17 +120,21 @@ struct LazWriteOptions : LasWriteOptions {
 /// LasWriter (las.hpp). Thread-safety: one writer per thread.
 class LazWriter {
 public:
-  /// @throws sylva::Error for options the cloud cannot be written with, point
-  ///         formats 6-8 (not supported yet) or a chunk size of 0.
+  /// @throws sylva::Error for options the cloud cannot be written with or a chunk
+  ///         size of 0.
   LazWriter(const std::string& path, const PointCloud& schema, const LazWriteOptions& opts = {})
       : config_(detail::las_make_config(path, schema, opts)), file_(path), chunk_size_(opts.chunk_size) {
     if (chunk_size_ == 0 || chunk_size_ == detail::laz_variable_chunks)
       fail(path, ": LAZ chunk size must be 1 .. 4294967294 points (got ", chunk_size_, ")");
-    if (config_.format > 3)
-      fail(path, ": writing LAZ point format ", config_.format, " (layered compression) is not supported yet; use point formats 0-3 or write .las");
     const std::size_t standard = static_cast<std::size_t>(detail::las_standard_record_length(config_.format));
-    layout_.gps = (config_.format == 1 || config_.format == 3) ? 20 : -1;
-    layout_.rgb = config_.format == 2 ? 20 : config_.format == 3 ? 28 : -1;
+    layered_ = config_.format >= 6;
+    if (layered_) {
+      layout_.rgb = config_.format >= 7 ? 30 : -1;
+      layout_.nir = config_.format == 8 ? 36 : -1;
+    } else {
+      layout_.gps = (config_.format == 1 || config_.format == 3) ? 20 : -1;
+      layout_.rgb = config_.format == 2 ? 20 : config_.format == 3 ? 28 : -1;
+    }
     layout_.bytes = config_.record_length > standard ? static_cast<int>(standard) : -1;
     layout_.byte_count = config_.record_length - standard;
     VariableLengthRecord z;
@@ -226,7 +230,10 @@ private:
   void flush_chunk() {
     if (pending_count_ == 0) return;
     out_.clear();
-    detail::laz_encode_pointwise(layout_, config_.record_length, pending_.data(), pending_count_, out_);
+    if (layered_)
+      detail::laz_encode_layered(layout_, config_.record_length, pending_.data(), pending_count_, out_);
+    else
+      detail::laz_encode_pointwise(layout_, config_.record_length, pending_.data(), pending_count_, out_);
     detail::LazChunk c;
     c.count = pending_count_;
     c.bytes = out_.size();
@@ -245,6 +252,7 @@ private:
   detail::AtomicOutputFile file_;
   std::uint32_t chunk_size_;
   detail::LazPointwiseLayout layout_;
+  bool layered_ = false;
   std::uint32_t offset_to_points_ = 0;
   std::uint64_t written_ = 0;
   detail::LasWriteStats stats_;

@@ -400,8 +400,8 @@ inline void laz_decode_layered(const LazLayout& L, std::size_t i, const unsigned
   for (std::size_t k = 1; k < n; ++k) {
     unsigned char* r = out + k * rec;
     if (!p14.read(r)) fail(laz_chunk_label(L, i), ": corrupt GPS time layer at point ", c.first_point + k);
-    if (rgb) rgb->read(r + P.rgb, p14.context());
-    if (extra) extra->read(r + P.bytes, p14.context());
+    if (rgb) rgb->read(r + P.rgb, p14.item_context());
+    if (extra) extra->read(r + P.bytes, p14.item_context());
     if (layers[0].dec.overrun() > laz_stream_slack)
       fail(laz_chunk_label(L, i), ": compressed data end after point ", c.first_point + k, " of the chunk's ",
            c.count, " (truncated or corrupt)");
@@ -456,6 +456,17 @@ inline void laz_encode_pointwise(const LazPointwiseLayout& P, std::size_t rec, c
   enc.done();
 }
 
+/// Compresses `count` raw records of point format 6-8 in layers (compressor 3)
+/// and appends the chunk to `out`: first record raw, point count, layer sizes, layers.
+inline void laz_encode_layered(const LazPointwiseLayout& P, std::size_t rec, const unsigned char* records,
+                               std::size_t count, std::vector<unsigned char>& out) {
+  SYLVA_ASSERT(count > 0);
+  out.insert(out.end(), records, records + rec);
+  LazLayeredEncoder enc(records, P.rgb, P.nir, P.bytes, P.byte_count);
+  for (std::size_t k = 1; k < count; ++k) enc.write(records + k * rec);
+  enc.finish(static_cast<std::uint32_t>(count), out);
+}
+
 /// The chunk table for chunks of the given point counts and byte sizes
 /// (counts are stored only when `variable`).
 inline std::vector<unsigned char> laz_encode_chunk_table(const std::vector<LazChunk>& chunks, bool variable) {
@@ -482,15 +493,24 @@ inline std::vector<unsigned char> laz_encode_chunk_table(const std::vector<LazCh
 /// The data of a LASzip VLR for point-wise compression of point format 0-3 with
 /// `extra` extra bytes per record.
 inline std::vector<std::uint8_t> laz_pointwise_vlr(int point_format, std::size_t extra, std::uint32_t chunk_size) {
-  std::vector<LazItem> items{{6, 20, 2}};
-  if (point_format == 1 || point_format == 3) items.push_back({7, 8, 2});
-  if (point_format == 2 || point_format == 3) items.push_back({8, 6, 2});
-  if (extra > 0) items.push_back({0, static_cast<std::uint16_t>(extra), 2});
+  const bool layered = point_format >= 6;
+  std::vector<LazItem> items;
+  if (layered) {
+    items.push_back({10, 30, 3});
+    if (point_format == 7) items.push_back({11, 6, 3});
+    if (point_format == 8) items.push_back({12, 8, 3});
+    if (extra > 0) items.push_back({14, static_cast<std::uint16_t>(extra), 3});
+  } else {
+    items.push_back({6, 20, 2});
+    if (point_format == 1 || point_format == 3) items.push_back({7, 8, 2});
+    if (point_format == 2 || point_format == 3) items.push_back({8, 6, 2});
+    if (extra > 0) items.push_back({0, static_cast<std::uint16_t>(extra), 2});
+  }
   std::vector<std::uint8_t> d(34 + 6 * items.size(), 0);
-  store_le<std::uint16_t>(d.data(), 2);   // point-wise chunked
-  store_le<std::uint16_t>(d.data() + 2, 0);  // arithmetic coder
-  d[4] = 2;  // LASzip format version 2.2 (the version-2 items)
-  d[5] = 2;
+  store_le<std::uint16_t>(d.data(), layered ? 3 : 2);  // layered / point-wise chunked
+  store_le<std::uint16_t>(d.data() + 2, 0);           // arithmetic coder
+  d[4] = layered ? 3 : 2;  // LASzip format version 3.4 (layered items) or 2.2 (version-2 items)
+  d[5] = layered ? 4 : 2;
   store_le<std::uint16_t>(d.data() + 6, 0);
   store_le<std::uint32_t>(d.data() + 8, 0);
   store_le<std::uint32_t>(d.data() + 12, chunk_size);

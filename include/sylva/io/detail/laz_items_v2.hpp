@@ -475,6 +475,12 @@ public:
     for (int i = 0; i < 3; ++i) last_[i] = load_le<std::uint16_t>(first + 2 * i);
   }
 
+  /// Replaces the previous colour (the layered items predict from another
+  /// channel's last colour after a channel switch, see laz_items_v3.hpp).
+  void set_last(const unsigned char* rgb) {
+    for (int i = 0; i < 3; ++i) last_[i] = load_le<std::uint16_t>(rgb + 2 * i);
+  }
+
   void read(unsigned char* item) {
     static_assert(dec, "read() needs a decoder");
     const std::uint32_t sym = c_.decode_symbol(used_);
