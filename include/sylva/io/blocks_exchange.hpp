@@ -193,8 +193,9 @@ struct BlocksExchange {
 ///        photogrammetric Omega/Phi/Kappa angles in degrees.
 ///
 /// The classical sequential rotation (Wolf, Dewitt & Wilkinson 2014, *Elements of
-/// Photogrammetry*, 4th ed., sec. C-7 / eq. C-33; the same as Pix4D's "omega, phi,
-/// kappa" definition): M_c = R_κ R_φ R_ω with R_ω = [1 0 0; 0 cω sω; 0 −sω cω],
+/// Photogrammetry*, 4th ed., appendix C; the same convention as ArcGIS Reality Studio's
+/// "R_cam→world = Rx(ω) Ry(φ) Rz(κ)", counter-clockwise angles, and Pix4D's): the
+/// world → image rotation is M_c = R_κ R_φ R_ω = (Rx(ω) Ry(φ) Rz(κ))ᵀ with R_ω = [1 0 0; 0 cω sω; 0 −sω cω],
 /// R_φ = [cφ 0 −sφ; 0 1 0; sφ 0 cφ], R_κ = [cκ sκ 0; −sκ cκ 0; 0 0 1], i.e.
 ///   M_c = [ cφcκ,  cωsκ + sωsφcκ,  sωsκ − cωsφcκ;
 ///          −cφsκ,  cωcκ − sωsφsκ,  sωcκ + cωsφsκ;
