@@ -4,9 +4,11 @@
 #include "sylva/features/features.hpp"
 #include "sylva/io/detail/atomic_file.hpp"
 #include "sylva/io/io.hpp"
+#include "sylva/raster/ascii_grid.hpp"
 #include "sylva/report/json.hpp"
 
 #include <chrono>
+#include <optional>
 #include <cstdio>
 #include <sstream>
 #include <string>
@@ -32,7 +34,12 @@ const char* usage =
     "                     linearity planarity scattering omnivariance anisotropy eigentropy\n"
     "                     sum change_of_curvature verticality normal_x normal_y normal_z\n"
     "                     lambda1 lambda2 lambda3 point_count radius density z_range z_std\n"
-    "                     z_above_min z_below_max red green blue intensity k_optimal\n"
+    "                     z_above_min z_below_max height_above_dtm red green blue\n"
+    "                     intensity k_optimal\n"
+    "  --dtm DTM.asc      ground heights (ESRI ASCII grid, the cloud's world frame, e.g.\n"
+    "                     from sylva-raster dtm): adds height_above_dtm = z - DTM(x, y),\n"
+    "                     bilinear between cell centres; points outside the grid or on\n"
+    "                     nodata cells are an error\n"
     "  --invalid V        value of eigen features where the neighbourhood has < 3 points\n"
     "                     (default 0; the CSV also has a 'valid' column)\n"
     "  --xyz              CSV: start each row with the world x,y,z\n"
@@ -96,7 +103,7 @@ int main(int argc, char** argv) {
       std::fputs(usage, stdout);
       return 0;
     }
-    args.allow({"out", "k", "radius", "cylinder", "optimal", "max-points", "features", "invalid", "xyz", "keep", "prefix"});
+    args.allow({"out", "k", "radius", "cylinder", "optimal", "max-points", "features", "invalid", "xyz", "keep", "prefix", "dtm"});
     if (args.positional().size() != 1) throw sylva::cli::UsageError("expected one input file");
     if (!args.has("out")) throw sylva::cli::UsageError("--out OUT is required");
     const std::string in = args.positional()[0], out = args.get("out");
@@ -121,6 +128,18 @@ int main(int argc, char** argv) {
       const auto* a = cloud.attribute(k);
       if (!a) sylva::fail(in, ": no attribute '", k, "' (for --keep)");
       kept.push_back(a);
+    }
+    std::optional<sylva::raster::Grid> dtm;
+    if (args.has("dtm")) {
+      const std::string dtm_path = args.get("dtm");
+      dtm = sylva::raster::read_ascii_grid(dtm_path);
+      const sylva::raster::Grid* g = &*dtm;
+      opt.ground_z = [g, dtm_path](double x, double y) {
+        const double z = g->sample(x, y, true);
+        if (z == g->nodata())
+          sylva::fail(dtm_path, ": no ground height at (", x, ", ", y, ") (outside the grid or a nodata cell)");
+        return z;
+      };
     }
     progress.message("sylva-features: " + std::to_string(cloud.size()) + " points, " + opt.neighbourhood.describe());
     opt.progress = progress.fn();

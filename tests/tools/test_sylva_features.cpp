@@ -6,10 +6,13 @@
 #include "sylva/features/compute_features.hpp"
 #include "sylva/features/feature_table.hpp"
 #include "sylva/io/io.hpp"
+#include "sylva/raster/ascii_grid.hpp"
+#include "sylva/raster/grid.hpp"
 #include "sylva/report/json.hpp"
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -116,4 +119,42 @@ TEST_CASE("sylva-features: usage and data errors have the documented exit codes"
   r = run_command(tool("sylva-features") + " --help");
   CHECK(r.exit_code == 0);
   CHECK(r.output.find("(e1-e2)/e1") != std::string::npos);
+}
+
+TEST_CASE("sylva-features --dtm: height above a DTM grid, bilinear; points off the grid are an error") {
+  const PointCloud cloud = plane_and_pole();
+  io::write(tmp("in4.las"), cloud);
+  // a tilted ground plane z = 99 + 0.02 (x - 500000) - 0.01 (y - 7000000) on 0.5 m cells
+  // around the cloud: bilinear interpolation between cell centres reproduces a plane exactly
+  auto ground = [](double x, double y) { return 99.0 + 0.02 * (x - 500000.0) - 0.01 * (y - 7000000.0); };
+  raster::Grid g(Eigen::Vector2d(499999.0, 6999999.0), 0.5, 46, 46);
+  for (std::size_t r = 0; r < g.rows(); ++r)
+    for (std::size_t c = 0; c < g.cols(); ++c)
+      g.at(r, c) = ground(g.x_min() + (c + 0.5) * 0.5, g.y_max() - (r + 0.5) * 0.5);
+  raster::write_ascii_grid(tmp("dtm.asc"), g, 9);
+  auto r = run_command(tool("sylva-features") + " " + tmp("in4.las") + " --dtm " + tmp("dtm.asc") +
+                       " --features height_above_dtm,z_range --out " + tmp("dtm.csv") + " --quiet");
+  REQUIRE_MESSAGE(r.exit_code == 0, r.output);
+  const auto t = features::read_csv(tmp("dtm.csv"));
+  const PointCloud back = io::read(tmp("in4.las"));
+  REQUIRE(t.rows == back.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < back.size(); ++i) {
+    const Eigen::Vector3d p = back.world(i);
+    worst = std::max(worst, std::fabs(t(i, t.column("height_above_dtm")) - (p.z() - ground(p.x(), p.y()))));
+  }
+  CHECK(worst <= 1e-6);
+  // a grid that misses the pole at (20, 20): a clear error naming the DTM and the point
+  raster::Grid small(Eigen::Vector2d(499999.0, 6999999.0), 0.5, 10, 10);
+  for (std::size_t i = 0; i < small.size(); ++i) small.at(i / 10, i % 10) = 99.0;
+  raster::write_ascii_grid(tmp("dtm_small.asc"), small);
+  r = run_command(tool("sylva-features") + " " + tmp("in4.las") + " --dtm " + tmp("dtm_small.asc") +
+                  " --out " + tmp("dtm2.csv") + " --quiet");
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("dtm_small.asc: no ground height at (500020") != std::string::npos);
+  // without --dtm the column cannot be asked for
+  r = run_command(tool("sylva-features") + " " + tmp("in4.las") + " --features height_above_dtm --out " + tmp("dtm3.csv") +
+                  " --quiet");
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("needs a DTM") != std::string::npos);
 }
