@@ -156,3 +156,28 @@ TEST_CASE("LAZ errors: random bytes inside a chunk are reported for that chunk")
   }
   CHECK(detected == trials);
 }
+
+TEST_CASE("LAZ errors: layered (COPC) file with a wrong item version or a layer size past the chunk") {
+  const auto b = file_bytes(data_path("laz/1.2-with-color.copc.laz"));
+  const std::size_t v = laszip_vlr_data(b);
+  REQUIRE(peek<std::uint16_t>(b, v + 34) == 10);  // POINT14
+  auto ver = b;
+  poke<std::uint16_t>(ver, v + 34 + 4, 2);
+  CHECK(error_of(ver, "v.copc.laz") ==
+        "v.copc.laz: LASzip item POINT14 (size 30, version 2) has a version this decoder does not implement (only version 3)");
+  // the first chunk starts after the chunk table offset; its layer sizes follow the
+  // raw point (36 bytes) and the point count (4 bytes)
+  const auto otp = peek<std::uint32_t>(b, 96);
+  const std::size_t first_chunk = otp + 8;
+  const auto count = peek<std::uint32_t>(b, first_chunk + 36);
+  REQUIRE(count > 1);
+  auto layer = b;
+  poke<std::uint32_t>(layer, first_chunk + 40, 0x7FFFFFFFu);
+  const std::string e = error_of(layer, "l.copc.laz");
+  CHECK_MESSAGE(e.find("l.copc.laz: LAZ chunk 0 of 65 (points 0-" + std::to_string(count - 1)) == 0, e);
+  CHECK_MESSAGE(e.find("layer 0 (2147483647 bytes) runs past the end of the chunk") != std::string::npos, e);
+  auto wrong_count = b;
+  poke<std::uint32_t>(wrong_count, first_chunk + 36, count + 5);
+  CHECK(error_of(wrong_count, "c.copc.laz").find("the chunk says " + std::to_string(count + 5) + " points, the chunk table " +
+                                                 std::to_string(count)) != std::string::npos);
+}
