@@ -15,7 +15,8 @@
 ///   ControlPoints with Measurements, TiePoints (Position, Color, Measurements).
 /// - **Rotation**: `M_00..M_22`, or `Omega`, `Phi`, `Kappa` in degrees, converted with
 ///   rotation_from_omega_phi_kappa_deg() (Wolf, Dewitt & Wilkinson 2014, app. C; axes
-///   of the photogroup's CameraOrientation) and remembered as that form for the writer.
+///   of the photogroup's CameraOrientation; XRightYDown for BulkPhotos) and remembered
+///   as that form for the writer.
 ///   Heading/Pitch/Roll and Yaw/Pitch/Roll are rejected with an error: the Bentley
 ///   documentation does not define their rotation sequence.
 /// - **FocalLengthPixels** absent: derived as f_px = FocalLength_mm · max(W, H) /
