@@ -5,9 +5,11 @@
 #   3. filter ground and the canopy surface (progressive TIN densification),
 #   4. rasterise the CHM and detect tree tops,
 #   5. register the detected tops to the true stem map from a wrong initial pose
-#      (tree-top graph registration), and compare clouds.
+#      (tree-top graph registration), and compare clouds,
+#   6. align the UAV image block (GNSS-only poses, metres off) to the ULS canopy surface
+#      without ground control: hybrid bundle adjustment + ICP (sylva-align), printing
+#      the before/after table.
 # Steps whose tool is not built (a missing optional component) are skipped with a note.
-# The hybrid bundle adjustment (sylva-align) joins as the last step when it lands.
 set -euo pipefail
 build=$(cd "${1:-build}" && pwd)
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -58,5 +60,13 @@ fi
 if have sylva-compare && [ -f "$out/canopy.las" ]; then
   step "5b. canopy surface vs the full ULS cloud (point-to-point)"
   "$tools/sylva-compare" --method p2p "$out/canopy.las" "$out/sim/uls.las" --json "$out/compare.json"
+fi
+if have sylva-align && [ -f "$out/canopy.las" ]; then
+  step "6. hybrid bundle adjustment + ICP: image block -> ULS canopy surface (sylva-align)"
+  "$tools/sylva-align" "$out/sim/block.xml" "$out/canopy.las" --out "$out/block_adjusted.xml" \
+    --json "$out/align.json" --svg-convergence "$out/align_convergence.svg" \
+    --svg-displacement "$out/align_displacement.svg"
+elif ! have sylva-align; then
+  step "6. sylva-align skipped: the ba component (libceres-dev, libpugixml-dev) is not built"
 fi
 printf '\n== done: reports in %s\n' "$out"
