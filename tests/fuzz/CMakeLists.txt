@@ -15,3 +15,8 @@ foreach(src ${fuzz_sources})
   target_compile_options(${name} PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
 endforeach()
+# The BlocksExchange half of fuzz_blocks_exchange needs pugixml (the ba component);
+# without it that fuzzer covers the COLMAP text reader only.
+if(TARGET fuzz_blocks_exchange AND TARGET sylva::ba)
+  target_link_libraries(fuzz_blocks_exchange PRIVATE sylva::ba)
+endif()
