@@ -681,6 +681,19 @@ inline RelativePoseEstimate estimate_relative_pose(const Points2& x1, const Poin
   const auto re = ransac(est, opts.ransac);
   r.iterations = re.iterations;
   if (!re.success()) {
+    // exact pure rotations make every 5-point sample degenerate: test for a rotation H
+    const auto rh = detail::homography_test(x1, x2, {}, opts);
+    if (rh.success() && static_cast<double>(rh.inliers.size()) >= opts.homography_ratio * static_cast<double>(x1.size())) {
+      const double d = rh.model.determinant();
+      const Eigen::Matrix3d Hn = d != 0.0 ? Eigen::Matrix3d(rh.model / std::cbrt(d)) : Eigen::Matrix3d::Zero();
+      if (d != 0.0 && (Hn.transpose() * Hn - Eigen::Matrix3d::Identity()).norm() < opts.rotation_tolerance) {
+        r.homography_inliers = rh.inliers.size();
+        r.status = TwoViewStatus::pure_rotation;
+        r.message = cat("estimate_relative_pose: the views differ by a rotation only (a rotation homography explains ", rh.inliers.size(),
+                        " of ", x1.size(), " correspondences): no translation direction");
+        return r;
+      }
+    }
     r.status = re.status == RansacStatus::no_model ? TwoViewStatus::no_model : TwoViewStatus::too_few_inliers;
     r.message = "estimate_relative_pose: " + re.message;
     return r;
