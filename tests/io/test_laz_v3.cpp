@@ -3,6 +3,7 @@
 // and several scanner channels), and against laspy+lazrs, an independent LASzip
 // implementation, in both directions: lazrs reads sylva's files and sylva reads
 // lazrs's files to the same records (skipped with a message without the pyenv).
+#include "sylva/io/copc.hpp"
 #include "sylva/io/laz.hpp"
 #include "support/run_tool.hpp"
 
@@ -93,6 +94,13 @@ TEST_CASE("LAZ v3: formats 6-8 written by sylva decode to the records Las::write
     CHECK(want.size() == k.cloud.size() * z.header().record_length);
     CHECK(records_of_laz(tmp_path(k.name + ".laz")) == want);
   }
+  // a cloud read from COPC written as plain LAZ does not claim to be COPC
+  const std::string p = tmp_path("copc_f6.laz");
+  CHECK_THROWS_WITH_AS(sylva::io::CopcReader{p}, doctest::Contains("not a COPC file"), sylva::Error);
+  bool has_copc = false;
+  const PointCloud back = Las::read(p);
+  for (const auto& r : back.metadata().vlrs) has_copc = has_copc || r.user_id == "copc";
+  CHECK_FALSE(has_copc);
 }
 
 TEST_CASE("LAZ v3: laspy+lazrs reads sylva's layered LAZ, sylva reads lazrs's, record for record") {

@@ -127,7 +127,10 @@ private:
         },
         1);
     PointCloud out;
-    chunks_.read_chunk(0, out);  // columns, origin and metadata
+    if (!parts.empty())
+      out = parts.front();  // columns, origin and metadata
+    else if (chunks_.chunk_count() > 0)
+      chunks_.read_chunk(0, out);
     out.resize(0);
     for (const auto& p : parts) out.append(p);
     return out;
