@@ -148,3 +148,46 @@ TEST_CASE("LAZ: one chunk decodes alone (random access) and equals that range of
   CHECK_THROWS_WITH_AS(z.read_chunk(3, c), doctest::Contains("autzen_trim.laz: LAZ chunk 3 does not exist (the file has 3)"),
                        sylva::Error);
 }
+
+namespace {
+std::vector<unsigned char> bytes_of(const std::string& path) {
+  sylva::io::detail::FileSource src(path);
+  std::vector<unsigned char> b(static_cast<std::size_t>(src.size()));
+  src.read_at(0, b.data(), b.size());
+  return b;
+}
+}  // namespace
+
+TEST_CASE("LAZ: chunk table offset -1 (streaming writers) and variable chunk sizes read the same points") {
+  namespace d = sylva::io::detail;
+  const auto orig = bytes_of(data_path("laz/Megaplot.laz"));
+  const PointCloud ref = Las::read(data_path("lidr_extdata/Megaplot.las"));
+  const auto otp = d::load_le<std::uint32_t>(orig.data() + 96);
+  const auto table = d::load_le<std::int64_t>(orig.data() + otp);
+  // offset -1 at the start of the point data, the real offset in the last 8 bytes
+  auto streamed = orig;
+  d::store_le<std::int64_t>(streamed.data() + otp, -1);
+  streamed.resize(streamed.size() + 8);
+  d::store_le<std::int64_t>(streamed.data() + streamed.size() - 8, table);
+  CHECK(cloud_differences(Las::read_memory(streamed.data(), streamed.size(), "s.laz"), ref) == 0);
+  // variable chunks: VLR chunk size 0xFFFFFFFF and a table with point counts
+  auto variable = orig;
+  std::size_t vlr = d::load_le<std::uint16_t>(orig.data() + 94);
+  while (std::string(reinterpret_cast<const char*>(variable.data() + vlr + 2)) != "laszip encoded")
+    vlr += 54 + d::load_le<std::uint16_t>(orig.data() + vlr + 20);
+  d::store_le<std::uint32_t>(variable.data() + vlr + 54 + 12, 0xFFFFFFFFu);
+  const LazChunkReader z(data_path("laz/Megaplot.laz"));
+  std::vector<d::LazChunk> chunks(z.chunk_count());
+  chunks[0].count = z.chunk_point_count(0);
+  chunks[0].bytes = 215160;  // as LASzip wrote them
+  chunks[1].count = z.chunk_point_count(1);
+  chunks[1].bytes = 153927;
+  variable.resize(static_cast<std::size_t>(table));
+  const auto t = d::laz_encode_chunk_table(chunks, true);
+  variable.insert(variable.end(), t.begin(), t.end());
+  const LazChunkReader zv(variable.data(), variable.size(), "v.laz");
+  CHECK(zv.laszip().chunk_size == 0xFFFFFFFFu);
+  CHECK(zv.chunk_point_count(0) == 50000);
+  CHECK(zv.chunk_point_count(1) == 31590);
+  CHECK(cloud_differences(Las::read_memory(variable.data(), variable.size(), "v.laz"), ref) == 0);
+}
