@@ -64,7 +64,9 @@ public:
     load(detail::FileSource(path));
   }
 
+  /// The COPC info VLR (root cube, spacing, GPS time range).
   const CopcInfo& info() const { return info_; }
+  /// The public header of the file (LAS 1.4, point format 6-8).
   const LasHeader& header() const { return chunks_.header(); }
   /// Every node with data, in hierarchy order.
   const std::vector<CopcNode>& nodes() const { return nodes_; }

@@ -58,6 +58,7 @@ public:
   LazChunkReader(const void* data, std::size_t size, const std::string& name, const LasReadOptions& opts = {})
       : src_(std::make_unique<detail::MemorySource>(data, size, name)), layout_(open(*src_, opts)) {}
 
+  /// The public header (point_format without the compression bits, `compressed` set).
   const LasHeader& header() const { return layout_.header; }
   /// The LASzip VLR (compressor, version, chunk size, items).
   const detail::LazVlr& laszip() const { return layout_.laz->vlr; }
@@ -169,6 +170,8 @@ public:
   }
   LazWriter(const LazWriter&) = delete;
   LazWriter& operator=(const LazWriter&) = delete;
+  /// Without close(): the temporary file is removed.
+  ~LazWriter() = default;
 
   /// Appends the points of `chunk` (same attributes as the schema; any origin).
   /// @throws sylva::Error when a value does not fit the point format.
@@ -220,7 +223,9 @@ public:
     closed_ = true;
   }
 
+  /// Points written so far.
   std::uint64_t count() const { return stats_.count; }
+  /// The point format chosen (0-3, 6-8).
   int point_format() const { return config_.format; }
   /// Bytes of compressed point data so far (chunks, without the table).
   std::uint64_t compressed_bytes() const { return written_ - offset_to_points_ - 8; }
