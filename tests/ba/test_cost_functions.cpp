@@ -185,5 +185,5 @@ TEST_CASE("BalReprojectionError: hand-computed BAL projection; Jacobians") {
   const double d = 1 + 0.1 * 0.05 + 0.01 * 0.0025;
   CHECK(r[0] == doctest::Approx(500 * d * 0.1 - 40).epsilon(1e-12));
   CHECK(r[1] == doctest::Approx(500 * d * 0.2 - 90).epsilon(1e-12));
-  CHECK(jacobian_error(*cf, {{0.1, -0.05, 0.2, 0.3, -0.2, -10}, X}) < 1e-6);
+  CHECK(jacobian_error(*cf, {{0.1, -0.05, 0.2, 0.3, -0.2, -10, 500, 0.1, 0.01}, X}) < 1e-6);
 }

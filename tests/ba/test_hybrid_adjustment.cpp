@@ -86,7 +86,7 @@ Outcome adjust(const Case& c, bool fix_intrinsics) {
   o.sigma_px = c.sigma_px;
   o.sigma_gnss_m = Eigen::Vector3d(c.blk.photos.empty() ? 2 : 2, 2, 4);
   o.threads = 2;
-  o.outer_iterations = 12;
+  o.outer_iterations = 10;
   o.fix_intrinsics = fix_intrinsics;
   Outcome out;
   ba::ImageBlock plain = block;

@@ -101,8 +101,8 @@ TEST_CASE("sylva-align: simulated leaf-on block onto its ULS: tie points and cam
   REQUIRE(j.at("history").size() == 10);
   CHECK(j.at("settled_iteration").number() >= 1);
   CHECK(j.at("settled_iteration").number() <= 10);
-  CHECK(j.at("history")[9].at("mean_camera_displacement_m").number() < 0.01);
-  CHECK(j.at("history")[0].at("lidar_pairs").number() > 0.9 * j.at("tie_points").number());
+  CHECK(j.at("history").at(std::size_t{9}).at("mean_camera_displacement_m").number() < 0.01);
+  CHECK(j.at("history").at(std::size_t{0}).at("lidar_pairs").number() > 0.9 * j.at("tie_points").number());
   // against the simulator's truth
   std::vector<Eigen::Vector3d> cam_plain, tie_plain, cam_adj, tie_adj;
   parse_centres(read_file(tmp("plain.xml")), cam_plain, tie_plain);

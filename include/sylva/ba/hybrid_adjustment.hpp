@@ -121,6 +121,7 @@ struct HybridAdjustmentResult {
   std::vector<Eigen::Vector3d> displacement_m;  ///< per photo: final centre − centre after alignment
   std::vector<char> oriented;         ///< per photo: 1 when it took part (>= min_photo_observations)
   double alignment_seconds = 0.0;
+  int alignment_iterations = 0;       ///< LM iterations of the initial alignment
   bool converged = false;             ///< settled by the last iteration
   std::string message;
 };
@@ -204,7 +205,7 @@ public:
     build();
     res.initial = stats();
     const auto t0 = clock::now();
-    if (o_.initial_alignment) solve(o_.initial_max_iterations);
+    if (o_.initial_alignment) res.alignment_iterations = solve(o_.initial_max_iterations);
     res.alignment_seconds = std::chrono::duration<double>(clock::now() - t0).count();
     res.after_alignment = stats();
     std::vector<Eigen::Vector3d> aligned(poses_.size());
