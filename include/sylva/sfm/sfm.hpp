@@ -4,6 +4,7 @@
 ///        only): RANSAC, two-view geometry, triangulation, resection, track files.
 ///        The Ceres parts need sylva::ba and are included on their own:
 ///        sylva/sfm/incremental.hpp (incremental reconstruction),
+///        sylva/sfm/resection_refine.hpp (pose refinement in pixels with Ceres),
 ///        sylva/sfm/colmap_export.hpp (the result as a COLMAP model).
 
 #include "sylva/sfm/pose.hpp"
