@@ -1,10 +1,10 @@
 // sylva-bench-requires: ba
 // bench_sfm: incremental reconstruction of a simulated UAV block with >= 200 images.
-// Reports the time per registered image and of the final global bundle adjustment,
-// the registered fraction and the camera-centre RMS after a similarity alignment
-// (truth: sim::simulate_photo_block). A COLMAP peer needs `colmap` on the PATH and
-// its feature database; the tracks are written (OBS.csv / CAMERA.json, the
-// sylva-sfm contract) so a run script can feed the same tracks to other mappers.
+// Reports the total time and the time per registered image (the final global bundle
+// adjustment is not timed on its own), the registered fraction and the camera-centre
+// RMS after a similarity alignment (truth: sim::simulate_photo_block). No COLMAP peer
+// yet (colmap is not installed here); with out_dir the tracks are written (OBS.csv /
+// CAMERA.json, the sylva-sfm contract) so a run script can feed them to other mappers.
 //
 // Usage: bench_sfm [side_m=220] [overlap=0.8] [out_dir]
 #include "sylva/registration/closed_form.hpp"
