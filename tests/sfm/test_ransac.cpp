@@ -1,6 +1,7 @@
 // sfm::ransac on a line-fitting estimator with known inliers, and the iteration
 // count formula against hand-computed values.
 #include "sylva/sfm/ransac.hpp"
+#include "sylva/sfm/sfm.hpp"  // the umbrella compiles on its own
 
 #include <doctest/doctest.h>
 

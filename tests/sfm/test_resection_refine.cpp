@@ -52,7 +52,7 @@ TEST_CASE("refine_pose_ba: noiseless pixels with distortion, perturbed start -> 
   }
 }
 
-TEST_CASE("refine_pose_ba after resect: 0.5 px noise -> RMS ~ 0.5 sqrt 2, better than the normalised LM alone") {
+TEST_CASE("refine_pose_ba after resect: 0.5 px noise -> RMS ~ 0.5 sqrt 2, not worse than the LM in normalised coordinates") {
   std::mt19937_64 rng(42);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::normal_distribution<double> g(0.0, 0.5);
