@@ -113,14 +113,12 @@ int main(int argc, char** argv) {
     if (args.positional().size() != 1) throw sylva::cli::UsageError("expected one FILE");
     const std::string path = args.positional()[0];
     const std::string format = sylva::io::detect_format(path);
-    if (format == "laz")
-      sylva::fail(path, ": LAZ (LASzip-compressed) files are not supported yet; decompress to LAS first (e.g. laszip)");
 
     Summary s;
     sylva::PointCloud schema;  // columns, origin and metadata (no points needed)
     Json las = nullptr;
     std::string las_text;
-    if (format == "las") {
+    if (format == "las" || format == "laz") {  // LasReader streams LAZ chunk by chunk
       sylva::io::LasReader reader(path);
       const auto& h = reader.header();
       sylva::PointCloud chunk;

@@ -50,7 +50,8 @@ TEST_CASE("io::detect_format: LASzip VLR without the compression bits still mean
   f.write("laszip encoded\0\0", 16);
   f.close();
   CHECK(io::detect_format(p) == "laz");
-  CHECK_THROWS_WITH_AS(io::read(p), doctest::Contains("LAZ (LASzip-compressed) files are not supported yet"),
+  // read as LAZ: the 2-byte placeholder is no LASzip VLR
+  CHECK_THROWS_WITH_AS(io::read(p), doctest::Contains("laszip_vlr.las: LASzip VLR has 2 bytes, needs at least 34"),
                        sylva::Error);
 }
 
@@ -107,14 +108,20 @@ TEST_CASE("io::read / io::write dispatch and round trips through LAS, PLY and CS
   CHECK(back.get<std::uint8_t>(sylva::attr::classification) == src.get<std::uint8_t>(sylva::attr::classification));
 }
 
-TEST_CASE("io::write: LAZ and unknown extensions are clear errors") {
+TEST_CASE("io::write / io::read: LAZ by extension; unknown extensions are clear errors") {
+  // LAZ written by io::write decodes to the same records (the LAZ tests check the
+  // codec bit for bit against LASzip-written files; this checks the dispatch)
+  const PointCloud src = io::read(data_path("lidr_extdata/Tree.las"));
+  io::write(tmp_path("out.laz"), src);
+  CHECK(io::detect_format(tmp_path("out.laz")) == "laz");
+  const PointCloud back = io::read(tmp_path("out.laz"));
+  REQUIRE(back.size() == 17709);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < src.size(); ++i) differ += (back.world(i) - src.world(i)).norm() > 1e-9;
+  CHECK(differ == 0);
+  CHECK(back.get<std::uint8_t>(sylva::attr::classification) == src.get<std::uint8_t>(sylva::attr::classification));
+  CHECK(io::read(data_path("laz/Megaplot.laz")).size() == 81590);
   PointCloud c(2);
-  CHECK_THROWS_WITH_AS(io::write(tmp_path("out.laz"), c),
-                       doctest::Contains("out.laz: writing LAZ (LASzip-compressed) is not supported yet"),
-                       sylva::Error);
   CHECK_THROWS_WITH_AS(io::write(tmp_path("out.e57"), c), doctest::Contains("out.e57: unknown output format"),
-                       sylva::Error);
-  CHECK_THROWS_WITH_AS(io::read(data_path("laz/Megaplot.laz")),
-                       doctest::Contains("Megaplot.laz: LAZ (LASzip-compressed) files are not supported yet"),
                        sylva::Error);
 }

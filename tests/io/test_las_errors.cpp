@@ -181,17 +181,17 @@ TEST_CASE("LAS errors: NaN, infinite and zero scale; non-finite offset") {
   CHECK(error_of(b) == "bad.las: invalid offset y = -inf (must be finite)");
 }
 
-TEST_CASE("LAS errors: LAZ files are refused with a clear message") {
+TEST_CASE("LAS errors: a LAZ point format without a LASzip VLR, or a malformed LASzip VLR") {
   auto b = valid_file();
   b[104] = static_cast<unsigned char>(1 | 0x80);
-  CHECK(error_of(b) ==
-        "bad.las: LAZ (LASzip-compressed) point data is not supported yet; decompress it to LAS first (e.g. laszip)");
+  CHECK(error_of(b).find("the point format says LAZ (compressed) but there is no LASzip VLR ('laszip encoded' 22204)") !=
+        std::string::npos);
   auto c = valid_file();
   std::memcpy(&c[227 + 2], "laszip encoded\0\0", 16);
   poke<std::uint16_t>(c, 227 + 18, 22204);
-  CHECK(error_of(c).find("LAZ (LASzip-compressed) point data is not supported yet") != std::string::npos);
+  CHECK(error_of(c).find("LASzip VLR has") != std::string::npos);
   const std::string laz = std::string(SYLVA_DATA_DIR) + "/laz/Megaplot.laz";
-  CHECK_THROWS_WITH_AS(Las::read(laz), doctest::Contains("Megaplot.laz: LAZ (LASzip-compressed)"), sylva::Error);
+  CHECK(Las::read(laz).size() == 81590);  // real LAZ reads (codec tests: tests/io/test_laz*.cpp)
 }
 
 TEST_CASE("LAS errors: malformed extra-bytes descriptors") {

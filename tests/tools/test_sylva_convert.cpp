@@ -83,14 +83,22 @@ TEST_CASE("sylva-convert LAS options: --point-format, --scale, --las-version") {
   CHECK(sylva::io::Las::read_header(tmp("t13.las")).version_minor == 3);
 }
 
-TEST_CASE("sylva-convert: LAZ output/input exit 1 with the reason; bad usage exits 2") {
-  const auto z = run_command(convert(data("lidr_extdata/Tree.las"), tmp("t.laz")));
-  CHECK(z.exit_code == 1);
-  CHECK(z.output.find("t.laz: writing LAZ (LASzip-compressed) is not supported yet") != std::string::npos);
-  CHECK_FALSE(std::ifstream(tmp("t.laz")).good());
-  const auto zi = run_command(convert(data("laz/Tree.laz"), tmp("t.las")));
-  CHECK(zi.exit_code == 1);
-  CHECK(zi.output.find("LAZ (LASzip-compressed) files are not supported yet") != std::string::npos);
+TEST_CASE("sylva-convert: LAS <-> LAZ keeps every record byte for byte; bad usage exits 2") {
+  // LAS -> LAZ -> LAS: the records survive compression exactly
+  const std::string las = data("lidr_extdata/Tree.las");
+  auto z = run_command(convert(las, tmp("t.laz"), "--chunk-size 5000"));
+  REQUIRE_MESSAGE(z.exit_code == 0, z.output);
+  CHECK(sylva::io::detect_format(tmp("t.laz")) == "laz");
+  CHECK(read_file(tmp("t.laz")).size() < read_file(las).size() / 3);  // LASzip ratio on this file: ~5x
+  z = run_command(convert(tmp("t.laz"), tmp("t_back.las")));
+  REQUIRE_MESSAGE(z.exit_code == 0, z.output);
+  CHECK(point_block(tmp("t_back.las")) == point_block(las));
+  // a LASzip-written file decodes to its README twin
+  z = run_command(convert(data("laz/Tree.laz"), tmp("t.las")));
+  REQUIRE_MESSAGE(z.exit_code == 0, z.output);
+  CHECK(point_block(tmp("t.las")) == point_block(las));
+  CHECK(run_command(convert(las, tmp("t.ply"), "--chunk-size 10")).exit_code == 2);
+  CHECK(run_command(convert(las, tmp("t2.laz"), "--chunk-size 0")).exit_code == 2);
   CHECK(run_command(tool("sylva-convert")).exit_code == 2);
   CHECK(run_command(tool("sylva-convert") + " a.las").exit_code == 2);
   CHECK(run_command(convert(data("lidr_extdata/Tree.las"), tmp("t.e57"))).exit_code == 2);

@@ -99,12 +99,33 @@ TEST_CASE("sylva-info on a text file and on an empty LAS") {
   CHECK(ej.at("classification_counts").size() == 0);
 }
 
-TEST_CASE("sylva-info: LAZ and bad files exit 1 with the reason; bad usage exits 2") {
-  const auto z = run_command(tool("sylva-info") + " " + data("laz/Tree.laz") + " --json " + tmp("z.json"));
-  CHECK(z.exit_code == 1);
-  CHECK(z.output.find("sylva-info: error: ") != std::string::npos);
-  CHECK(z.output.find("Tree.laz: LAZ (LASzip-compressed) files are not supported yet") != std::string::npos);
-  CHECK_FALSE(std::ifstream(tmp("z.json")).good());
+TEST_CASE("sylva-info on a LAZ file reports what it reports for the decompressed LAS") {
+  // oracle: the same tool on ../lidr_extdata/Tree.las, the README's uncompressed twin
+  const auto a = run_command(tool("sylva-info") + " " + data("lidr_extdata/Tree.las") + " --json " + tmp("tree_las.json"));
+  const auto z = run_command(tool("sylva-info") + " " + data("laz/Tree.laz") + " --json " + tmp("tree_laz.json"));
+  REQUIRE_MESSAGE(a.exit_code == 0, a.output);
+  REQUIRE_MESSAGE(z.exit_code == 0, z.output);
+  const Json ja = Json::parse(read_file(tmp("tree_las.json"))), jz = Json::parse(read_file(tmp("tree_laz.json")));
+  CHECK(jz.at("format").string() == "laz");
+  CHECK(jz.at("point_count").number() == 17709);
+  for (int e = 0; e < 3; ++e) {
+    CHECK(jz.at("bounds").at("min").at(e).number() == ja.at("bounds").at("min").at(e).number());
+    CHECK(jz.at("bounds").at("max").at(e).number() == ja.at("bounds").at("max").at(e).number());
+  }
+  CHECK(counts(jz.at("classification_counts")) == counts(ja.at("classification_counts")));
+  CHECK(counts(jz.at("return_number_counts")) == counts(ja.at("return_number_counts")));
+  CHECK(jz.at("las").at("point_format").number() == 1);
+  // a LAZ file cut in half: exit 1 naming the file, no report written
+  const std::string whole = read_file(data("laz/Tree.laz"));
+  std::ofstream(tmp("cut.laz"), std::ios::binary) << whole.substr(0, whole.size() / 2);
+  const auto c = run_command(tool("sylva-info") + " " + tmp("cut.laz") + " --json " + tmp("cut.json"));
+  CHECK(c.exit_code == 1);
+  CHECK(c.output.find("sylva-info: error: ") != std::string::npos);
+  CHECK(c.output.find("cut.laz") != std::string::npos);
+  CHECK_FALSE(std::ifstream(tmp("cut.json")).good());
+}
+
+TEST_CASE("sylva-info: bad files exit 1 with the reason; bad usage exits 2") {
   std::ofstream(tmp("broken.las"), std::ios::binary) << "LASF" << std::string(300, '\0');
   const auto b = run_command(tool("sylva-info") + " " + tmp("broken.las"));
   CHECK(b.exit_code == 1);

@@ -86,7 +86,7 @@ TEST_CASE("sylva-raster dtm|dsm|chm on a plane with a box: values, georeference,
   const auto r = run_command(tool("sylva-raster") + " chm " + in + " " + tmp("pf.asc") + " --cell 1 --pit-free --quiet");
   REQUIRE_MESSAGE(r.exit_code == 0, r.output);
   const auto pf = sylva::raster::read_ascii_grid(tmp("pf.asc"));
-  std::size_t r0, c0;
+  std::size_t r0 = 0, c0 = 0;
   REQUIRE(pf.cell_of(6e5 + 20.3, 6.9e6 + 20.3, r0, c0));
   CHECK(std::abs(pf.at(r0, c0) - 6.0) < 0.12);
 }

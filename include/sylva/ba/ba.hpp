@@ -7,3 +7,5 @@
 #include "sylva/ba/hybrid_adjustment.hpp"
 #include "sylva/ba/solve_problem.hpp"
 #include "sylva/ba/svg_displacement.hpp"
+#include "sylva/io/bal.hpp"
+#include "sylva/io/blocks_exchange_reader.hpp"
