@@ -2,6 +2,7 @@
 // sylva-sfm: incremental structure from motion from feature tracks -> a COLMAP text model.
 #include "common/cli.hpp"
 
+#include "sylva/io/blocks_exchange.hpp"
 #include "sylva/io/colmap.hpp"
 #include "sylva/io/detail/atomic_file.hpp"
 #include "sylva/report/json.hpp"
@@ -18,6 +19,7 @@ namespace {
 const char* usage =
     "usage: sylva-sfm --tracks OBS.csv --camera CAMERA.json --out DIR [--max-error PX]\n"
     "                 [--min-pair-inliers N] [--min-inliers N] [--refine-intrinsics] [--seed N]\n"
+    "                 [--blocks-exchange BLOCK.xml]\n"
     "                 [--json REPORT.json] [--threads N] [--quiet]\n"
     "\n"
     "Incremental structure from motion of one calibrated camera from feature tracks.\n"
@@ -31,6 +33,7 @@ const char* usage =
     "  --min-inliers N      resection inliers to register an image (default 15)\n"
     "  --refine-intrinsics  adjust the camera in the global bundle adjustments\n"
     "  --seed N             RANSAC seed (default 1)\n"
+    "  --blocks-exchange F  also write the model as BlocksExchange XML (local frame)\n"
     "  --json FILE          report: status, images, registered, points, observations,\n"
     "                       rms_error_px, initial_pair, unregistered (ids), seconds\n"
     "Exit codes: 0 success, 1 data error or no reconstruction, 2 bad usage.\n";
@@ -44,7 +47,7 @@ int main(int argc, char** argv) {
       std::fputs(usage, stdout);
       return 0;
     }
-    args.allow({"tracks", "camera", "out", "max-error", "min-pair-inliers", "min-inliers", "refine-intrinsics", "seed"});
+    args.allow({"tracks", "camera", "out", "max-error", "min-pair-inliers", "min-inliers", "refine-intrinsics", "seed", "blocks-exchange"});
     if (!args.positional().empty()) throw sylva::cli::UsageError("unexpected argument '" + args.positional()[0] + "'");
     for (const char* need : {"tracks", "camera", "out"})
       if (!args.has(need)) throw sylva::cli::UsageError(std::string("missing --") + need);
@@ -89,7 +92,10 @@ int main(int argc, char** argv) {
     report["unregistered"] = unreg;
     if (args.has("json")) sylva::io::detail::write_text_file(args.get("json"), report.dump(2) + "\n");
     if (!r.success()) throw sylva::Error(r.message);
-    sylva::io::write_colmap_text(args.get("out"), sylva::sfm::to_colmap(r, obs));
+    const sylva::io::ColmapModel model = sylva::sfm::to_colmap(r, obs);
+    sylva::io::write_colmap_text(args.get("out"), model);
+    if (args.has("blocks-exchange"))
+      sylva::io::write_blocks_exchange(args.get("blocks-exchange"), sylva::io::blocks_exchange_from_colmap(model));
     if (!args.quiet())
       std::printf("%d of %zu images registered, %zu points, RMS %.3f px, %.1f s\n", r.registered, r.images.size(), r.points.size(),
                   r.rms_error_px, seconds);
