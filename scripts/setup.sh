@@ -9,7 +9,8 @@ SYLVA_BUILD_DIR=${SYLVA_BUILD_DIR:-build}
 packages=(g++ cmake ninja-build pkg-config
           libeigen3-dev libnanoflann-dev doctest-dev
           libceres-dev libcgal-dev libgeographiclib-dev libsvm-dev libsvm-tools libpugixml-dev
-          libigraph-dev python3 python3-venv python3-pip)
+          libigraph-dev libopencv-features2d-dev libopencv-imgcodecs-dev
+          python3 python3-venv python3-pip)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
