@@ -19,7 +19,18 @@
 /// in every photo whose true camera sees its surface point unoccluded by crowns,
 /// stems and shrubs (envelopes taken as opaque) and projects it inside the image;
 /// each observation is the true projection plus N(0, σ_px²) per coordinate. Points
-/// seen in fewer than `min_views` photos are dropped. In leaf-off conditions a
+/// seen in fewer than `min_views` photos are dropped.
+///
+/// Track length (`mean_views`): by default (0) a tie point is measured in every photo
+/// that sees it (~20 at 85 % × 85 %). Real matchers (Metashape, ContextCapture,
+/// COLMAP) link most features over a few images only: the Ladybug BAL problem in
+/// ../shared/data (Agarwal et al. 2010, problem-49-7776) has 31,843 observations of
+/// 7,776 points, 4.1 per point; a mean of 3-6 views is our assumption for UAV blocks.
+/// With `mean_views` = m > 0 each tie point draws a track length
+/// n = min_views + G, G ~ Geometric(q) on {0, 1, ...} with q = 1 / (1 + m − min_views)
+/// (mean m − min_views; most tracks short, a long tail), and keeps a uniformly random
+/// subset of min(n, visible) of the photos that see it (any strips: photos in random
+/// order, the first n unoccluded ones). Seeded per tie point like the rest. In leaf-off conditions a
 /// deciduous crown is reconstructed with probability `photo_opacity_leaf_off`
 /// (per tie point), else the tie point lands on what lies below.
 ///
@@ -44,6 +55,7 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -91,6 +103,10 @@ struct PhotoBlockOptions {
   double canopy_bias_m = 0.4;          ///< canopy tie points lie this far below the (smoothed) crown surface, m
   double peak_smoothing_radius_m = 0.5;  ///< disc radius of the surface smoothing, m (0: none)
   int min_views = 2;                   ///< tie points seen in fewer photos are dropped (>= 2)
+  /// mean track length (views per tie point); 0 (default) = every photo that sees it.
+  /// > 0: geometric track length ≥ min_views with this mean, random subset of the
+  /// seeing photos (see the file comment); must be 0 or >= min_views.
+  double mean_views = 0.0;
   int control_points = 0;              ///< ground control points placed in open ground
   double trigger_interval_s = 2.0;     ///< for the photo timestamps only
   double gps_time_start_s = 3.0e8;
@@ -161,6 +177,8 @@ inline void check_photo(const PhotoBlockOptions& o) {
   if (!(o.canopy_bias_m >= 0.0)) bad("canopy_bias_m must be >= 0", o.canopy_bias_m);
   if (!(o.peak_smoothing_radius_m >= 0.0)) bad("peak_smoothing_radius_m must be >= 0", o.peak_smoothing_radius_m);
   if (o.min_views < 2) bad("min_views must be >= 2", o.min_views);
+  if (!(o.mean_views == 0.0 || o.mean_views >= o.min_views))
+    fail("PhotoBlockOptions: mean_views must be 0 (all views) or >= min_views = ", o.min_views, ", got ", o.mean_views);
   if (o.control_points < 0 || o.control_points > 1000) bad("control_points must be in [0, 1000]", o.control_points);
   if (!(o.attitude_sigma_deg >= 0.0 && o.imu_sigma_deg >= 0.0)) fail("PhotoBlockOptions: attitude sigmas must be >= 0");
 }
@@ -223,13 +241,29 @@ private:
   std::vector<std::vector<int>> cells_;
 };
 
-/// Observes the 3D point `X` (surface point `S` for visibility) in the photos near it.
+/// Track length n >= min_views: min_views + Geometric(q), mean `mean_views` (see the
+/// file comment); inverse-CDF draw G = floor(log U / log(1 − q)).
+inline int draw_track_length(double mean_views, int min_views, Rng& rng) {
+  const double mu = mean_views - min_views;
+  if (!(mu > 0.0)) return min_views;
+  const double q = 1.0 / (1.0 + mu);
+  const double u = 1.0 - rng.uniform();  // (0, 1]
+  const double g = std::floor(std::log(u) / std::log1p(-q));
+  return min_views + static_cast<int>(std::min(g, 1.0e6));
+}
+
+/// Observes the 3D point `X` (surface point `S` for visibility) in the photos near it;
+/// `max_views` > 0 keeps a uniformly random subset of at most that many of them.
 inline void observe(const Scene& scene, const PhotoBlock& blk, const PhotoIndex& index, double search_r,
                     const Eigen::Vector3d& X, const Eigen::Vector3d& S, bool leafless, double sigma_px, Rng& rng,
-                    std::vector<int>& scratch, std::vector<ImageObservation>& out) {
+                    std::vector<int>& scratch, std::vector<ImageObservation>& out, int max_views = 0) {
   out.clear();
   index.near(X.x(), X.y(), search_r, scratch);
+  if (max_views > 0) {  // random order (Fisher-Yates), first max_views visible ones, back to photo order
+    for (std::size_t i = scratch.size(); i > 1; --i) std::swap(scratch[i - 1], scratch[rng.below(i)]);
+  }
   for (int pi : scratch) {
+    if (max_views > 0 && static_cast<int>(out.size()) >= max_views) break;
     const Photo& ph = blk.photos[static_cast<std::size_t>(pi)];
     Eigen::Vector2d uv;
     if (!blk.camera.project(ph.pose_true.to_camera(X), uv) || !blk.camera.inside(uv)) continue;
@@ -243,6 +277,8 @@ inline void observe(const Scene& scene, const PhotoBlock& blk, const PhotoIndex&
     ob.xy_px = uv + sigma_px * Eigen::Vector2d(rng.normal(), rng.normal());
     out.push_back(ob);
   }
+  if (max_views > 0)
+    std::sort(out.begin(), out.end(), [](const ImageObservation& a, const ImageObservation& b) { return a.photo_id < b.photo_id; });
 }
 }  // namespace detail
 
@@ -381,8 +417,9 @@ PhotoBlock simulate_photo_block(const Policy& policy, const Scene& scene, const 
               z -= o.canopy_bias_m;
             }
             tp.position_map_m = Eigen::Vector3d(x, y, z);
+            const int max_views = o.mean_views > 0.0 ? detail::draw_track_length(o.mean_views, o.min_views, rng) : 0;
             detail::observe(scene, blk, index, search_r, tp.position_map_m, tp.surface_map_m, leafless, o.pixel_sigma_px, rng,
-                            scratch, tp.observations);
+                            scratch, tp.observations, max_views);
             cands[i].keep = static_cast<int>(tp.observations.size()) >= o.min_views;
             prog.step();
           }
