@@ -9,7 +9,7 @@ SYLVA_BUILD_DIR=${SYLVA_BUILD_DIR:-build}
 packages=(g++ cmake ninja-build pkg-config
           libeigen3-dev libnanoflann-dev doctest-dev
           libceres-dev libcgal-dev libgeographiclib-dev libsvm-dev libsvm-tools libpugixml-dev
-          libigraph-dev libopencv-features2d-dev libopencv-imgcodecs-dev
+          libigraph-dev libopencv-features2d-dev libopencv-imgcodecs-dev gdal-bin
           python3 python3-venv python3-pip)
 missing=()
 for p in "${packages[@]}"; do

@@ -6,7 +6,7 @@
 /// Format (ESRI "ASCII raster"): a header of `ncols`, `nrows`, `xllcorner`,
 /// `yllcorner`, `cellsize`, `NODATA_value`, then nrows lines of ncols values, north
 /// row first. The CRS text (WKT) goes to `<name>.prj` beside it when the grid has one.
-/// GeoTIFF output needs GDAL (libgdal-dev), which this build does not use.
+/// GeoTIFF: raster/geotiff.hpp.
 
 #include "sylva/core/error.hpp"
 #include "sylva/io/detail/atomic_file.hpp"
