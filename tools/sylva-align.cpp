@@ -3,10 +3,13 @@
 #include "common/cli.hpp"
 
 #include "sylva/ba/ba.hpp"
+#include "sylva/ba/treetop_offsets.hpp"
 #include "sylva/io/blocks_exchange.hpp"
 #include "sylva/io/blocks_exchange_reader.hpp"
 #include "sylva/io/detail/atomic_file.hpp"
 #include "sylva/io/io.hpp"
+#include "sylva/raster/chm.hpp"
+#include "sylva/raster/dsm.hpp"
 #include "sylva/report/json.hpp"
 #include "sylva/report/svg.hpp"
 #include "sylva/report/svg_plots.hpp"
@@ -14,6 +17,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -43,7 +47,17 @@ const char* usage =
     "  --canopy              keep only the top surface of the cloud (highest point per\n"
     "                        --canopy-cell column) before matching\n"
     "  --canopy-cell M       cell of --canopy, m (0.5)\n"
-    "  --weight-sweep A:B:S  rerun with sigma-cloud = A, A+S, ..., B and tabulate\n"
+    "  --weight-sweep A:B:S  rerun the optimisation (from the same initial alignment)\n"
+    "                        with sigma-cloud = A, A+S, ..., B and tabulate each outcome\n"
+    "                        (RMS, settling, tree-top offsets)\n"
+    "tree tops (when CLOUD is a file): tops of the tie-point canopy (highest tie point\n"
+    "per cell minus the terrain) vs tops of the LiDAR CHM (0.5 m DSM minus the lowest-\n"
+    "point terrain, 5 m cells), mutual nearest pairs; offsets after the initial\n"
+    "alignment and after the optimisation in the table and the JSON:\n"
+    "  --treetop-cell M      cell of the tie-point canopy grid, m (1)\n"
+    "  --treetop-radius M    pairs farther apart are not matched, m (2.5)\n"
+    "  --treetop-min-height M  lowest tree top, m above ground (5)\n"
+    "  --no-treetops         skip the tree-top comparison\n"
     "  --svg-convergence F   SVG: mean camera displacement per outer iteration\n"
     "  --svg-displacement F  SVG: horizontal camera displacement field (arrows)\n"
     "  --json FILE           report: per-iteration history, before/after RMS, sweep\n"
@@ -82,13 +96,14 @@ sylva::report::Json stats_json(const sylva::ba::BlockStats& s) {
 int main(int argc, char** argv) {
   return sylva::cli::run("sylva-align", usage, [&]() -> int {
     using namespace sylva;
-    cli::Args args(argc, argv, {"point-to-point", "fix-intrinsics", "fix-distortion", "plain", "canopy"});
+    cli::Args args(argc, argv, {"point-to-point", "fix-intrinsics", "fix-distortion", "plain", "canopy", "no-treetops"});
     if (args.help()) {
       std::fputs(usage, stdout);
       return 0;
     }
     args.allow({"out", "iterations", "sigma-cloud", "gate", "sigma-px", "sigma-gnss", "sigma-imu", "point-to-point", "fix-intrinsics",
-                "fix-distortion", "plain", "canopy", "canopy-cell", "weight-sweep", "svg-convergence", "svg-displacement"});
+                "fix-distortion", "plain", "canopy", "canopy-cell", "weight-sweep", "svg-convergence", "svg-displacement",
+                "treetop-cell", "treetop-radius", "treetop-min-height", "no-treetops"});
     if (args.positional().size() != 2) throw cli::UsageError("expected BLOCK.xml and CLOUD.las");
     if (!args.has("out")) throw cli::UsageError("--out ADJUSTED.xml is required");
     const std::string block_path = args.positional()[0], cloud_path = args.positional()[1];
@@ -126,6 +141,14 @@ int main(int argc, char** argv) {
     }
     const double cell = args.number("canopy-cell", 0.5);
     if (!(cell > 0.0)) throw cli::UsageError("--canopy-cell must be > 0");
+    ba::TreeTopOffsetOptions tto;
+    tto.cell_m = args.number("treetop-cell", 1.0);
+    if (!(tto.cell_m > 0.0)) throw cli::UsageError("--treetop-cell must be > 0");
+    tto.match_radius_m = args.number("treetop-radius", 2.5);
+    if (!(tto.match_radius_m > 0.0)) throw cli::UsageError("--treetop-radius must be > 0");
+    tto.tops.min_height_m = args.number("treetop-min-height", 5.0);
+    if (!(tto.tops.min_height_m >= 0.0)) throw cli::UsageError("--treetop-min-height must be >= 0");
+    const bool treetops = !args.has("no-treetops") && cloud_path != "-";
 
     const auto t0 = std::chrono::steady_clock::now();
     io::BlocksExchange be = io::read_blocks_exchange(block_path);
@@ -133,8 +156,9 @@ int main(int argc, char** argv) {
     say(block_path + ": " + std::to_string(input.photos.size()) + " photos, " + std::to_string(input.tie_points.size()) + " tie points");
     std::vector<Eigen::Vector3d> lidar;
     std::size_t cloud_points = 0;
+    PointCloud cloud;
     if (o.use_lidar || cloud_path != "-") {
-      const PointCloud cloud = io::read(cloud_path);
+      cloud = io::read(cloud_path);
       cloud_points = cloud.size();
       if (cloud.empty()) fail(cloud_path, ": the cloud has no points");
       lidar = ba::lidar_points_local(cloud, input);
@@ -142,13 +166,30 @@ int main(int argc, char** argv) {
       say(cloud_path + ": " + std::to_string(cloud_points) + " points, " + std::to_string(lidar.size()) + " used");
     }
 
+    // the initial alignment (plain bundle adjustment with the GNSS priors), then the
+    // outer iterations from the aligned block: the tie points after the alignment are
+    // kept for the tree-top comparison and every --weight-sweep run starts from them
+    ba::ImageBlock aligned = input;
+    ba::HybridAdjustmentOptions ao = o;
+    ao.use_lidar = false;
+    ao.outer_iterations = 0;
+    const ba::HybridAdjustmentResult ra = ba::HybridAdjustment(aligned, ao).run();
+    say("initial alignment: " + std::to_string(ra.alignment_iterations) + " LM iterations, RMS reprojection " +
+        std::to_string(ra.after_alignment.rms_reprojection_px) + " px");
     auto run_once = [&](double sigma_cloud, ba::ImageBlock& blk) {
       ba::HybridAdjustmentOptions oo = o;
       oo.sigma_cloud_m = sigma_cloud;
+      oo.triangulate_initial = false;
+      oo.initial_alignment = false;
       ba::HybridAdjustment h(blk, oo);
       if (!lidar.empty()) h.set_lidar(lidar);
       try {
-        return h.run();
+        ba::HybridAdjustmentResult res = h.run();
+        res.initial = ra.initial;
+        res.after_alignment = ra.after_alignment;
+        res.alignment_iterations = ra.alignment_iterations;
+        res.alignment_seconds = ra.alignment_seconds;
+        return res;
       } catch (const Error& e) {
         const std::string m = e.what();
         if (m.find("no LiDAR points near the block") != std::string::npos)
@@ -158,10 +199,33 @@ int main(int argc, char** argv) {
       }
     };
 
-    ba::ImageBlock block = input;
+    ba::ImageBlock block = aligned;
     const ba::HybridAdjustmentResult r = run_once(o.sigma_cloud_m, block);
     ba::apply_to_blocks_exchange(block, be);
     io::write_blocks_exchange(args.get("out"), be);
+
+    // tree tops: tie-point canopy vs the LiDAR CHM
+    raster::Grid tt_dtm, tt_chm;
+    auto world_ties = [](const ba::ImageBlock& b) {
+      std::vector<Eigen::Vector3d> v;
+      v.reserve(b.tie_points.size());
+      for (const auto& t : b.tie_points) v.push_back(b.origin_world_m + t.X_m);
+      return v;
+    };
+    std::optional<ba::TreeTopOffsets> tt_before, tt_after;
+    if (treetops) {
+      const std::vector<Eigen::Vector3d> tw = world_ties(aligned);
+      Box2d ext;
+      for (const auto& p : tw) ext.extend(Eigen::Vector2d(p.x(), p.y()));
+      ext = ext.expanded(5.0);
+      tt_dtm = ba::lowest_point_terrain(cloud, 5.0);
+      raster::DsmOptions so;
+      so.cell_m = 0.5;
+      so.extent = ext;
+      tt_chm = raster::chm(raster::dsm(pol, cloud, so), tt_dtm);
+      tt_before = ba::tree_top_offsets(tw, tt_chm, tt_dtm, tto);
+      tt_after = ba::tree_top_offsets(world_ties(block), tt_chm, tt_dtm, tto);
+    }
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
     const double assumed_gnss = o.sigma_gnss_m.norm();
@@ -172,13 +236,34 @@ int main(int argc, char** argv) {
       std::printf("%-26s %22.3f %14.3f\n", "after optimisation", r.final.rms_reprojection_px, r.final.rms_gnss_m);
       std::printf("outer iterations %zu, settled (< %.3f m) at iteration %d, LiDAR RMS %.3f m over %zu pairs, %.1f s\n",
                   r.history.size(), o.settle_m, r.settled_iteration, r.final.rms_lidar_m, r.final.lidar_pairs, seconds);
+      if (tt_before) {
+        std::printf("\n%-26s %8s %16s %15s\n", "tree tops vs LiDAR CHM", "pairs", "mean offset (m)", "max offset (m)");
+        std::printf("%-26s %8zu %16.3f %15.3f\n", "after initial alignment", tt_before->count(), tt_before->mean_m, tt_before->max_m);
+        std::printf("%-26s %8zu %16.3f %15.3f\n", "after optimisation", tt_after->count(), tt_after->mean_m, tt_after->max_m);
+        std::printf("(tops: %zu LiDAR, %zu / %zu tie-point canopy; cell %.2f m, radius %.2f m)\n", tt_after->lidar_tops,
+                    tt_before->tie_tops, tt_after->tie_tops, tto.cell_m, tto.match_radius_m);
+      }
     }
+    auto tt_json = [](const ba::TreeTopOffsets& t) {
+      report::Json j;
+      j["pairs"] = static_cast<unsigned long long>(t.count());
+      j["tie_tops"] = static_cast<unsigned long long>(t.tie_tops);
+      j["lidar_tops"] = static_cast<unsigned long long>(t.lidar_tops);
+      j["mean_m"] = t.mean_m;
+      j["max_m"] = t.max_m;
+      j["median_m"] = t.median_m;
+      j["mean_shift_xy_m"] = std::vector<double>{t.mean_offset_xy_m.x(), t.mean_offset_xy_m.y()};
+      j["mean_height_difference_m"] = t.mean_height_difference_m;
+      return j;
+    };
 
     report::Json sweep_json = report::Json::array();
     if (!sweep.empty()) {
-      if (!quiet) std::printf("\n%-14s %14s %12s %12s %10s\n", "sigma_cloud_m", "reproj_px", "gnss_m", "lidar_m", "settled");
+      if (!quiet)
+        std::printf("\n%-14s %10s %9s %9s %8s %9s %10s %10s %12s\n", "sigma_cloud_m", "reproj_px", "gnss_m", "lidar_m", "settled",
+                    "tt_pairs", "tt_mean_m", "tt_max_m", "cam_diff_m");
       for (double sc : sweep) {
-        ba::ImageBlock b2 = input;
+        ba::ImageBlock b2 = aligned;
         const auto rs = run_once(sc, b2);
         double mean_shift = 0.0;
         std::size_t n = 0;
@@ -189,10 +274,16 @@ int main(int argc, char** argv) {
         j["final"] = stats_json(rs.final);
         j["settled_iteration"] = rs.settled_iteration;
         j["mean_camera_difference_to_main_run_m"] = n ? mean_shift / n : 0.0;
+        std::optional<ba::TreeTopOffsets> tt;
+        if (treetops) {
+          tt = ba::tree_top_offsets(world_ties(b2), tt_chm, tt_dtm, tto);
+          j["tree_tops"] = tt_json(*tt);
+        }
         sweep_json.push_back(j);
         if (!quiet)
-          std::printf("%-14.3f %14.3f %12.3f %12.3f %10d\n", sc, rs.final.rms_reprojection_px, rs.final.rms_gnss_m, rs.final.rms_lidar_m,
-                      rs.settled_iteration);
+          std::printf("%-14.3f %10.3f %9.3f %9.3f %8d %9zu %10.3f %10.3f %12.4f\n", sc, rs.final.rms_reprojection_px, rs.final.rms_gnss_m,
+                      rs.final.rms_lidar_m, rs.settled_iteration, tt ? tt->count() : std::size_t{0}, tt ? tt->mean_m : 0.0,
+                      tt ? tt->max_m : 0.0, n ? mean_shift / n : 0.0);
       }
     }
 
@@ -269,6 +360,17 @@ int main(int argc, char** argv) {
       j["converged"] = r.converged;
       j["message"] = r.message;
       j["weight_sweep"] = sweep_json;
+      if (tt_before) {
+        report::Json tt;
+        tt["cell_m"] = tto.cell_m;
+        tt["match_radius_m"] = tto.match_radius_m;
+        tt["min_height_m"] = tto.tops.min_height_m;
+        tt["initial_alignment"] = tt_json(*tt_before);
+        tt["optimisation"] = tt_json(*tt_after);
+        tt["mean_reduction"] = tt_before->mean_m > 0.0 ? 1.0 - tt_after->mean_m / tt_before->mean_m : 0.0;
+        tt["max_reduction"] = tt_before->max_m > 0.0 ? 1.0 - tt_after->max_m / tt_before->max_m : 0.0;
+        j["tree_tops"] = tt;
+      }
       j["seconds"] = seconds;
       io::detail::write_text_file(args.get("json"), j.dump(2) + "\n");
     }
