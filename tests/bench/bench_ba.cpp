@@ -1,16 +1,21 @@
 // sylva-bench-requires: ba
 // bench_ba: hybrid bundle adjustment timing on simulated leaf-on blocks of growing size.
-// Usage: bench_ba [PHOTOS...] [--outer N] [--tie-density D] [--threads T]
-//   default sizes 500 1000 2000; per size: simulate the block (photos ~ PHOTOS), a
-//   LiDAR canopy surface (scene surface sampled every 0.5 m), then plain BA (the
-//   initial alignment) and N outer hybrid iterations. Prints per-iteration seconds,
-//   seconds per LM iteration (hybrid vs plain), and peak RSS (getrusage).
+// Usage: bench_ba [PHOTOS...] [--outer N] [--tie-density D] [--mean-views M]
+//                 [--warm-its K] [--align-its A] [--iterative-above P] [--threads T]
+//   default sizes 500 1000 2000; per size: simulate the block (photos ~ PHOTOS; tie
+//   points with mean track length M, 0 = every photo that sees them), a LiDAR canopy
+//   surface (scene surface sampled every 0.5 m), then plain BA (the initial alignment,
+//   at most A LM iterations) and N outer hybrid iterations (K LM iterations each after
+//   the first). Prints per-outer-iteration seconds, seconds per LM iteration (hybrid vs
+//   plain, both from this run), the ratio of an outer iteration to a plain BA of the
+//   same problem with the same number of LM iterations, totals and peak RSS (getrusage).
 #include "sylva/ba/ba.hpp"
 #include "sylva/sim/dataset.hpp"
 #include "sylva/sim/photogrammetry.hpp"
 
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -34,53 +39,81 @@ double load1() {
 
 int main(int argc, char** argv) {
   std::vector<int> sizes;
-  int outer = 5, threads = 2;
-  double tie_density = 0.5;
+  int outer = 5, threads = 2, warm_its = 0, align_its = 100, iterative_above = 3000;
+  double tie_density = 0.5, mean_views = 0.0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--outer" && i + 1 < argc) outer = std::atoi(argv[++i]);
     else if (a == "--tie-density" && i + 1 < argc) tie_density = std::atof(argv[++i]);
+    else if (a == "--mean-views" && i + 1 < argc) mean_views = std::atof(argv[++i]);
+    else if (a == "--warm-its" && i + 1 < argc) warm_its = std::atoi(argv[++i]);
+    else if (a == "--align-its" && i + 1 < argc) align_its = std::atoi(argv[++i]);
+    else if (a == "--iterative-above" && i + 1 < argc) iterative_above = std::atoi(argv[++i]);
     else if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
     else sizes.push_back(std::atoi(a.c_str()));
   }
   if (sizes.empty()) sizes = {500, 1000, 2000};
-  std::printf("%7s %9s %11s %9s %10s %10s %12s %12s %7s %8s %6s\n", "photos", "tie_pts", "obs", "lidar", "plain_s", "outer_s", "plain_s/it",
-              "hybrid_s/it", "ratio", "rss_GB", "load");
+  std::printf("# outer %d, tie density %.2f /m2, mean views %.1f, warm LM its %d, align LM its <= %d, ITERATIVE_SCHUR above %d photos, %d threads\n",
+              outer, tie_density, mean_views, warm_its, align_its, iterative_above, threads);
+  std::printf("%6s %8s %9s %8s %6s %7s %5s %7s %7s %5s %8s %8s %6s %6s %8s %6s %6s %5s\n", "photos", "tie_pts", "obs", "lidar", "sim_s",
+              "align_s", "a_its", "outer_s", "assoc_s", "h_its", "plain/it", "hyb/it", "ratio", "settle", "total_s", "x20_s", "rssGB",
+              "load");
   for (int want : sizes) {
     // photos ~ (L + 120)(L + 90) / (18 * 13.5) for the preset's flight plan over an L x L area
     const double L = 0.5 * (-210.0 + std::sqrt(210.0 * 210.0 - 4.0 * (10800.0 - 243.0 * want)));
     const double scale = std::min(10.0, std::max(1e-4, L * L / 1e6));
     sim::Preset pr = sim::make_preset("leaf-on", scale);
     pr.photo_block.tie_points_per_m2 = tie_density;
+    pr.photo_block.mean_views = mean_views;
     const auto t0 = std::chrono::steady_clock::now();
     const sim::Scene scene = sim::make_scene(pr.scene, 9);
-    const sim::PhotoBlock blk = sim::simulate_photo_block(exec::par{static_cast<unsigned>(threads)}, scene, pr.photo_block, 9);
-    const io::BlocksExchange be = sim::to_blocks_exchange(blk, scene);
-    ba::ImageBlock block = ba::block_from_blocks_exchange(be);
+    ba::ImageBlock block;
+    std::size_t nphotos = 0, ntie = 0, nobs = 0;
+    {
+      const sim::PhotoBlock blk = sim::simulate_photo_block(exec::par{static_cast<unsigned>(threads)}, scene, pr.photo_block, 9);
+      nphotos = blk.photos.size(), ntie = blk.tie_points.size(), nobs = blk.observations;
+      const io::BlocksExchange be = sim::to_blocks_exchange(blk, scene);
+      block = ba::block_from_blocks_exchange(be);
+    }
     std::vector<Eigen::Vector3d> lidar;
     const Box2d area = scene.area();
     const Eigen::Vector3d shift = scene.origin_world_m() - block.origin_world_m;
     for (double y = area.min.y(); y < area.max.y(); y += 0.5)
       for (double x = area.min.x(); x < area.max.x(); x += 0.5) lidar.push_back(Eigen::Vector3d(x, y, scene.surface(x, y).z_m) + shift);
     const double sim_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::fprintf(stderr, "bench_ba: %zu photos, %zu tie points, %zu observations, %zu LiDAR points simulated in %.1f s\n", blk.photos.size(),
-                 blk.tie_points.size(), blk.observations, lidar.size(), sim_s);
+    std::fprintf(stderr, "bench_ba: %zu photos, %zu tie points, %zu observations (%.2f per tie point), %zu LiDAR points simulated in %.1f s\n",
+                 nphotos, ntie, nobs, double(nobs) / std::max<std::size_t>(1, ntie), lidar.size(), sim_s);
     ba::HybridAdjustmentOptions o;
     o.sigma_px = pr.photo_block.pixel_sigma_px;
     o.outer_iterations = outer;
     o.threads = threads;
+    o.warm_solver_max_iterations = warm_its;
+    o.initial_max_iterations = align_its;
+    o.iterative_schur_above_photos = iterative_above;
+    const auto tr = std::chrono::steady_clock::now();
     ba::HybridAdjustment h(block, o);
     h.set_lidar(lidar);
     const auto r = h.run();
+    const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tr).count();
     double outer_s = 0.0, solve_s = 0.0;
     int lm = 0;
-    for (const auto& it : r.history) outer_s += it.seconds, solve_s += it.solve_seconds, lm += std::max(1, it.solver_iterations);
-    outer_s /= std::max<std::size_t>(1, r.history.size());
+    for (const auto& it : r.history) {
+      outer_s += it.seconds, solve_s += it.solve_seconds, lm += std::max(1, it.solver_iterations);
+      std::fprintf(stderr, "  outer %2d: %6.2f s (solve %6.2f s, %2d LM its), mean displacement %.4f m, reproj %.3f px, pairs %zu\n",
+                   it.iteration, it.seconds, it.solve_seconds, it.solver_iterations, it.mean_camera_displacement_m,
+                   it.stats.rms_reprojection_px, it.stats.lidar_pairs);
+    }
+    const double n_out = static_cast<double>(std::max<std::size_t>(1, r.history.size()));
+    const double assoc_s = (outer_s - solve_s) / n_out;
     const double plain_per_it = r.alignment_seconds / std::max(1, r.alignment_iterations);
     const double hybrid_per_it = solve_s / std::max(1, lm);
-    std::printf("%7zu %9zu %11zu %9zu %10.2f %10.2f %12.4f %12.4f %7.2f %8.2f %6.2f\n", blk.photos.size(), blk.tie_points.size(),
-                blk.observations, lidar.size(), r.alignment_seconds, outer_s, plain_per_it, hybrid_per_it, hybrid_per_it / plain_per_it,
-                peak_rss_gb(), load1());
+    // an outer iteration vs a plain BA of the same problem with as many LM iterations
+    const double ratio = outer_s / (plain_per_it * lm);
+    // whole run() extrapolated to 20 outer iterations (exact when N = 20)
+    const double x20 = total_s + (20.0 - static_cast<double>(r.history.size())) * outer_s / n_out;
+    std::printf("%6zu %8zu %9zu %8zu %6.1f %7.1f %5d %7.2f %7.2f %5.1f %8.3f %8.3f %6.2f %6d %8.1f %6.0f %6.2f %5.2f\n", nphotos, ntie, nobs,
+                lidar.size(), sim_s, r.alignment_seconds, r.alignment_iterations, outer_s / n_out, assoc_s, lm / n_out, plain_per_it,
+                hybrid_per_it, ratio, r.settled_iteration, total_s, x20, peak_rss_gb(), load1());
     std::fflush(stdout);
   }
   return 0;

@@ -16,7 +16,18 @@
 /// over poses, per-photogroup intrinsics + distortion and tie-point positions, where
 /// Y_j is X_j's nearest LiDAR point, re-found before each outer iteration and dropped
 /// beyond `gate_m`. The linear systems are solved by Schur elimination of the points
-/// (SPARSE_SCHUR; ITERATIVE_SCHUR for large blocks).
+/// (SPARSE_SCHUR with SuiteSparse/Eigen sparse Cholesky of the reduced camera system;
+/// above `iterative_schur_above_photos` photos ITERATIVE_SCHUR, i.e. conjugate
+/// gradients on the reduced camera system with the SCHUR_JACOBI block preconditioner,
+/// which needs no factorisation and so no fill-in; Agarwal et al. 2010, "Bundle
+/// adjustment in the large").
+///
+/// Scaling (tests/bench/bench_ba_results.md): one LM iteration costs O(observations)
+/// for the Jacobians plus the Schur solve; the association is one k-d tree query per
+/// tie point, run on `threads` threads, and the LiDAR normals (point_to_plane) are
+/// computed lazily, only for LiDAR points that are some tie point's nearest neighbour.
+/// Warm start: after the first outer iteration the block moves by centimetres, so
+/// `warm_solver_max_iterations` (e.g. 5) LM iterations per outer iteration suffice.
 ///
 /// Steps of run(): (1) optionally triangulate every tie point from the initial poses;
 /// (2) "initial alignment": plain bundle adjustment with the GNSS priors; (3) N outer
@@ -31,6 +42,7 @@
 #include "sylva/ba/camera.hpp"
 #include "sylva/ba/cost_functions.hpp"
 #include "sylva/core/error.hpp"
+#include "sylva/core/exec.hpp"
 #include "sylva/core/point_cloud.hpp"
 #include "sylva/core/progress.hpp"
 #include "sylva/spatial/kd_tree.hpp"
@@ -39,6 +51,7 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -46,6 +59,7 @@
 #include <memory>
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace sylva::ba {
@@ -81,7 +95,11 @@ struct HybridAdjustmentOptions {
   bool triangulate_initial = true;    ///< re-triangulate the tie points from the initial poses first
   bool initial_alignment = true;      ///< plain BA before the outer iterations ("after initial alignment")
   int initial_max_iterations = 100;   ///< LM iterations of the initial alignment
-  int solver_max_iterations = 25;     ///< LM iterations per outer iteration
+  int solver_max_iterations = 25;     ///< LM iterations per outer iteration (the first one)
+  /// LM iterations of outer iterations 2, 3, ... (warm start: the previous solution is
+  /// close); 0 = solver_max_iterations. The default 5 keeps the tests' settling criteria (1 cm by
+  /// iteration 10) and cuts the cost of a large block; see bench_ba_results.md.
+  int warm_solver_max_iterations = 5;
   double function_tolerance = 1e-8;
   int threads = 1;
   int iterative_schur_above_photos = 3000;  ///< SPARSE_SCHUR up to this many photos, ITERATIVE_SCHUR above
@@ -169,6 +187,8 @@ public:
   HybridAdjustment(ImageBlock& block, HybridAdjustmentOptions options) : b_(block), o_(std::move(options)) {
     if (b_.photos.empty()) fail("HybridAdjustment: the block has no photos");
     if (b_.tie_points.empty()) fail("HybridAdjustment: the block has no tie points");
+    if (o_.warm_solver_max_iterations < 0)
+      fail("HybridAdjustment: warm_solver_max_iterations must be >= 0, got ", o_.warm_solver_max_iterations);
     if (o_.outer_iterations < 0) fail("HybridAdjustment: outer_iterations must be >= 0, got ", o_.outer_iterations);
     if (!(o_.sigma_cloud_m > 0.0)) fail("HybridAdjustment: sigma_cloud_m must be > 0, got ", o_.sigma_cloud_m);
     if (!(o_.gate_m > 0.0)) fail("HybridAdjustment: gate_m must be > 0, got ", o_.gate_m);
@@ -185,6 +205,7 @@ public:
     lidar_ = &points_local;
     tree_ = std::make_unique<spatial::KdTree<std::vector<Eigen::Vector3d>, double>>(points_local);
     normals_.clear();
+    normal_done_.clear();
   }
 
   /// Runs the adjustment (see the file comment). `progress(fraction)` returning false
@@ -211,7 +232,10 @@ public:
     std::vector<Eigen::Vector3d> aligned(poses_.size());
     for (std::size_t i = 0; i < poses_.size(); ++i) aligned[i] = centre(i);
     std::vector<Eigen::Vector3d> prev = aligned;
-    if (lidar && o_.lidar_residual == LidarResidual::point_to_plane) compute_normals();
+    if (lidar && o_.lidar_residual == LidarResidual::point_to_plane) {
+      normals_.assign(lidar_->size(), Eigen::Vector3d::UnitZ());
+      normal_done_.assign(lidar_->size(), 0);
+    }
     for (int k = 1; k <= o_.outer_iterations; ++k) {
       const auto ts = clock::now();
       HybridIteration it;
@@ -223,7 +247,8 @@ public:
                " m; is the cloud in the block's frame and area?)");
       }
       const auto tsolve = clock::now();
-      it.solver_iterations = solve(o_.solver_max_iterations);
+      const int cap = k > 1 && o_.warm_solver_max_iterations > 0 ? o_.warm_solver_max_iterations : o_.solver_max_iterations;
+      it.solver_iterations = solve(cap);
       it.solve_seconds = std::chrono::duration<double>(clock::now() - tsolve).count();
       double sum = 0.0, mx = 0.0;
       for (std::size_t i = 0; i < poses_.size(); ++i) {
@@ -360,44 +385,70 @@ private:
       for (auto& p : points_) problem_->SetParameterBlockConstant(p.data());
   }
 
-  void compute_normals() {
-    // PCA normal of the 12 nearest LiDAR points (Hoppe et al. 1992), oriented up
-    normals_.resize(lidar_->size());
-    for (std::size_t i = 0; i < lidar_->size(); ++i) {
-      const auto nb = tree_->knn((*lidar_)[i], 12);
-      Eigen::Vector3d m = Eigen::Vector3d::Zero();
-      for (auto j : nb.indices) m += (*lidar_)[j];
-      m /= static_cast<double>(nb.size());
-      Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-      for (auto j : nb.indices) C += ((*lidar_)[j] - m) * ((*lidar_)[j] - m).transpose();
-      Eigen::Vector3d n = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(C).eigenvectors().col(0);
-      if (!n.allFinite() || nb.size() < 3) n = Eigen::Vector3d::UnitZ();
-      if (n.z() < 0) n = -n;
-      normals_[i] = n;
-    }
+  exec::par policy() const { return exec::par{static_cast<unsigned>(std::max(1, o_.threads))}; }
+
+  /// PCA normal of the 12 nearest LiDAR points (Hoppe et al. 1992), oriented up.
+  Eigen::Vector3d normal_at(std::size_t i) const {
+    const auto nb = tree_->knn((*lidar_)[i], 12);
+    Eigen::Vector3d m = Eigen::Vector3d::Zero();
+    for (auto j : nb.indices) m += (*lidar_)[j];
+    m /= static_cast<double>(nb.size());
+    Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+    for (auto j : nb.indices) C += ((*lidar_)[j] - m) * ((*lidar_)[j] - m).transpose();
+    Eigen::Vector3d n = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(C).eigenvectors().col(0);
+    if (!n.allFinite() || nb.size() < 3) n = Eigen::Vector3d::UnitZ();
+    if (n.z() < 0) n = -n;
+    return n;
   }
 
   void associate() {
     for (auto id : lidar_blocks_) problem_->RemoveResidualBlock(id);
     lidar_blocks_.clear();
-    ceres::LossFunction* ll = make_loss(o_.lidar_loss, o_.lidar_loss_scale);
+    // nearest LiDAR point of every active tie point, in parallel (the tree is read-only)
     const double g2 = o_.gate_m * o_.gate_m;
+    constexpr std::size_t none = static_cast<std::size_t>(-1);
+    nn_index_.assign(points_.size(), none);
+    nn_sq_.assign(points_.size(), 0.0);
+    exec::parallel_for(
+        policy(), points_.size(),
+        [&](std::size_t i0, std::size_t i1) {
+          for (std::size_t t = i0; t < i1; ++t) {
+            if (!active_[t]) continue;
+            const auto nn = tree_->nearest(Eigen::Vector3d(points_[t][0], points_[t][1], points_[t][2]));
+            if (!(nn.sq_dist <= g2)) continue;
+            nn_index_[t] = nn.index;
+            nn_sq_[t] = nn.sq_dist;
+          }
+        },
+        512);
+    const bool plane = o_.lidar_residual == LidarResidual::point_to_plane;
+    if (plane) {  // normals of the LiDAR points in use that have none yet, in parallel
+      std::vector<std::size_t> need;
+      for (std::size_t t = 0; t < points_.size(); ++t)
+        if (nn_index_[t] != none && !normal_done_[nn_index_[t]]) {
+          normal_done_[nn_index_[t]] = 1;
+          need.push_back(nn_index_[t]);
+        }
+      exec::parallel_for(
+          policy(), need.size(),
+          [&](std::size_t i0, std::size_t i1) {
+            for (std::size_t i = i0; i < i1; ++i) normals_[need[i]] = normal_at(need[i]);
+          },
+          256);
+    }
+    ceres::LossFunction* ll = make_loss(o_.lidar_loss, o_.lidar_loss_scale);
     pairs_ = 0;
     pair_sq_ = 0.0;
     bool used_loss = false;
     for (std::size_t t = 0; t < points_.size(); ++t) {
-      if (!active_[t]) continue;
-      const Eigen::Vector3d X(points_[t][0], points_[t][1], points_[t][2]);
-      const auto nn = tree_->nearest(X);
-      if (!(nn.sq_dist <= g2)) continue;
-      const Eigen::Vector3d& Y = (*lidar_)[nn.index];
-      ceres::CostFunction* cf = o_.lidar_residual == LidarResidual::point_to_plane
-                                    ? PointToPlaneError::Create(Y, normals_[nn.index], o_.sigma_cloud_m)
-                                    : PointToCloudError::Create(Y, o_.sigma_cloud_m);
+      if (nn_index_[t] == none) continue;
+      const Eigen::Vector3d& Y = (*lidar_)[nn_index_[t]];
+      ceres::CostFunction* cf = plane ? PointToPlaneError::Create(Y, normals_[nn_index_[t]], o_.sigma_cloud_m)
+                                      : PointToCloudError::Create(Y, o_.sigma_cloud_m);
       lidar_blocks_.push_back(problem_->AddResidualBlock(cf, ll, points_[t].data()));
       used_loss = ll != nullptr;
       ++pairs_;
-      pair_sq_ += nn.sq_dist;
+      pair_sq_ += nn_sq_[t];
     }
     if (ll && !used_loss) delete ll;
   }
@@ -454,16 +505,22 @@ private:
     s.oriented_photos = n_oriented_;
     s.lidar_pairs = pairs_;
     if (pairs_ > 0 && tree_) {
-      double l2 = 0.0;
-      std::size_t m = 0;
       const double g2m = o_.gate_m * o_.gate_m;
-      for (std::size_t t = 0; t < points_.size(); ++t) {
-        if (!active_[t]) continue;
-        const auto& p = points_[t];
-        const auto nn = tree_->nearest(Eigen::Vector3d(p[0], p[1], p[2]));
-        if (nn.sq_dist <= g2m) l2 += nn.sq_dist, ++m;
-      }
-      s.rms_lidar_m = m ? std::sqrt(l2 / m) : 0.0;
+      using Acc = std::pair<double, std::size_t>;
+      const Acc acc = exec::parallel_reduce(
+          policy(), points_.size(), Acc{0.0, 0},
+          [&](std::size_t i0, std::size_t i1) {
+            Acc a{0.0, 0};
+            for (std::size_t t = i0; t < i1; ++t) {
+              if (!active_[t]) continue;
+              const auto& p = points_[t];
+              const auto nn = tree_->nearest(Eigen::Vector3d(p[0], p[1], p[2]));
+              if (nn.sq_dist <= g2m) a.first += nn.sq_dist, ++a.second;
+            }
+            return a;
+          },
+          [](const Acc& x, const Acc& y) { return Acc{x.first + y.first, x.second + y.second}; }, 512);
+      s.rms_lidar_m = acc.second ? std::sqrt(acc.first / acc.second) : 0.0;
     }
     return s;
   }
@@ -473,6 +530,9 @@ private:
   const std::vector<Eigen::Vector3d>* lidar_ = nullptr;
   std::unique_ptr<spatial::KdTree<std::vector<Eigen::Vector3d>, double>> tree_;
   std::vector<Eigen::Vector3d> normals_;
+  std::vector<char> normal_done_;                 ///< normals_[i] computed
+  std::vector<std::size_t> nn_index_;             ///< per tie point: nearest LiDAR point (−1: none within the gate)
+  std::vector<double> nn_sq_;
   std::vector<std::array<double, 6>> poses_;
   std::vector<std::array<double, 9>> intr_;
   std::vector<std::array<double, 3>> points_;
