@@ -35,7 +35,11 @@ if(CGAL_FOUND)
   # a program linking sylva::cgal is bound by the GPL.
   _sylva_component(cgal CGAL::CGAL)
 endif()
-foreach(c ba geo classify cgal)
+if(SYLVA_OPENCV_FOUND)
+  # SIFT features for sfm (include/sylva/sfm/features_opencv.hpp); OpenCV is Apache-2.0.
+  _sylva_component(opencv sylva_opencv_imported)
+endif()
+foreach(c ba geo classify cgal opencv)
   if(TARGET sylva_${c})
     set(SYLVA_HAVE_${c} ON)
   else()

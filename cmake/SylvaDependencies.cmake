@@ -10,3 +10,4 @@ find_package(CGAL QUIET)                        # libcgal-dev          -> sylva:
 find_package(pugixml QUIET)                     # libpugixml-dev      (BlocksExchange XML, in sylva::ba)
 find_path(LIBSVM_INCLUDE_DIR libsvm/svm.h)      # libsvm-dev           -> sylva::classify
 find_library(LIBSVM_LIBRARY svm)
+include(SylvaOpenCV)                           # libopencv-features2d-dev, libopencv-imgcodecs-dev -> sylva::opencv

@@ -1,6 +1,8 @@
 # One executable per tools/sylva-<verb>.cpp. A tool that needs an optional component
 # names it in a first-line comment: `// sylva-tool-requires: ba geo` ; it is skipped
-# (with a message) when one is missing.
+# (with a message) when one is missing. A tool that can use a component but does not
+# need it says so on another line: `// sylva-tool-optional: opencv` ; where the
+# component exists it is linked and SYLVA_HAVE_<COMPONENT>=1 (upper case) is defined.
 file(GLOB tool_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/sylva-*.cpp")
 foreach(src ${tool_sources})
   get_filename_component(name ${src} NAME_WE)
@@ -22,6 +24,18 @@ foreach(src ${tool_sources})
   if(ok)
     add_executable(${name} ${src})
     target_link_libraries(${name} PRIVATE sylva::sylva ${libs})
+    file(STRINGS ${src} opt REGEX "^// sylva-tool-optional:" LIMIT_COUNT 1)
+    if(opt)
+      string(REGEX REPLACE "^// sylva-tool-optional:[ ]*" "" opt "${opt}")
+      separate_arguments(opt)
+      foreach(c ${opt})
+        if(TARGET sylva::${c})
+          string(TOUPPER ${c} C)
+          target_link_libraries(${name} PRIVATE sylva::${c})
+          target_compile_definitions(${name} PRIVATE SYLVA_HAVE_${C}=1)
+        endif()
+      endforeach()
+    endif()
     target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     sylva_private_options(${name})
     install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
