@@ -6,6 +6,7 @@
 #include "sylva/io/detail/atomic_file.hpp"
 #include "sylva/io/io.hpp"
 #include "sylva/raster/ascii_grid.hpp"
+#include "sylva/raster/geotiff.hpp"
 #include "sylva/raster/chm.hpp"
 #include "sylva/raster/dsm.hpp"
 #include "sylva/raster/dtm.hpp"
@@ -15,25 +16,28 @@
 #include <algorithm>
 #include <cstdio>
 #include <limits>
+#include <cstring>
 #include <string>
 
 namespace {
 
 const char* usage =
-    "usage: sylva-raster dsm|dtm|chm IN OUT.asc [options]\n"
+    "usage: sylva-raster dsm|dtm|chm IN OUT.asc|OUT.tif [options]\n"
     "\n"
     "  dsm   highest point per cell\n"
     "  dtm   terrain: Delaunay TIN of the ground points, linear on the triangles\n"
     "  chm   canopy height = DSM - DTM (--pit-free: Khosravipour et al. 2014)\n"
     "Ground points are those of classification 2 when IN has any (else, or with --filter,\n"
     "they come from sylva's TIN densification ground filter). OUT is an ESRI ASCII grid\n"
-    "with the CRS of IN in OUT.prj; GeoTIFF needs GDAL, which this build does not use.\n"
+    "(.asc, with the CRS of IN in OUT.prj) or a GeoTIFF (.tif/.tiff: float32, the CRS\n"
+    "as its EPSG code in the GeoKeys, nodata in GDAL_NODATA).\n"
     "options:\n"
     "  --cell M           cell size, m (0.5)\n"
     "  --filter           classify the ground with the TIN filter even if IN has class 2\n"
     "  --pit-free         chm: the pit-free CHM\n"
     "  --max-edge M       --pit-free: longest triangle edge of the partial CHMs, m (1.5)\n"
-    "  --decimals N       digits after the decimal point (3)\n"
+    "  --decimals N       .asc: digits after the decimal point (3)\n"
+    "  --float64          .tif: 64-bit values instead of 32-bit\n"
     "  --json FILE        report: product, rows, cols, cell_m, extent, valid_cells, min, max, crs\n"
     "  --threads N, --quiet, --help\n";
 
@@ -53,18 +57,22 @@ std::vector<std::uint8_t> ground_of(const sylva::PointCloud& c, bool force_filte
 
 int main(int argc, char** argv) {
   return sylva::cli::run("sylva-raster", usage, [&]() -> int {
-    sylva::cli::Args args(argc, argv, {"filter", "pit-free"});
+    sylva::cli::Args args(argc, argv, {"filter", "pit-free", "float64"});
     if (args.help()) {
       std::fputs(usage, stdout);
       return 0;
     }
-    args.allow({"cell", "filter", "pit-free", "max-edge", "decimals"});
+    args.allow({"cell", "filter", "pit-free", "max-edge", "decimals", "float64"});
     if (args.positional().size() != 3) throw sylva::cli::UsageError("expected dsm|dtm|chm, IN and OUT");
     const std::string product = args.positional()[0], in = args.positional()[1], out = args.positional()[2];
     if (product != "dsm" && product != "dtm" && product != "chm")
       throw sylva::cli::UsageError("the product must be dsm, dtm or chm (got '" + product + "')");
-    if (out.size() >= 4 && (out.substr(out.size() - 4) == ".tif" || out.substr(out.size() - 5) == ".tiff"))
-      throw sylva::cli::UsageError("GeoTIFF output needs GDAL, which this build does not use; write .asc");
+    auto ends_with = [&](const char* suffix) {
+      const std::size_t k = std::strlen(suffix);
+      return out.size() >= k && out.compare(out.size() - k, k, suffix) == 0;
+    };
+    const bool tiff = ends_with(".tif") || ends_with(".tiff") || ends_with(".TIF") || ends_with(".TIFF");
+    if (args.has("float64") && !tiff) throw sylva::cli::UsageError("--float64 is for GeoTIFF output (.tif)");
     const double cell = args.number("cell", 0.5);
     if (!(cell > 0)) throw sylva::cli::UsageError("--cell must be > 0");
     const long decimals = args.integer("decimals", 3);
@@ -101,7 +109,17 @@ int main(int argc, char** argv) {
         grid = sylva::raster::chm(sylva::raster::dsm(policy, cloud, so), dtm);
       }
     }
-    sylva::raster::write_ascii_grid(out, grid, static_cast<int>(decimals));
+    bool crs_encoded = true;
+    if (tiff) {
+      sylva::raster::GeoTiffOptions to;
+      to.bits = args.has("float64") ? 64 : 32;
+      crs_encoded = sylva::raster::write_geotiff(out, grid, to).crs_encoded;
+      if (!grid.crs().empty() && !crs_encoded)
+        log.message("sylva-raster: warning: the CRS of " + in + " has no EPSG code; " + out +
+                    " carries it as a citation only (GDAL will report no CRS)");
+    } else {
+      sylva::raster::write_ascii_grid(out, grid, static_cast<int>(decimals));
+    }
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
     for (double v : grid.values())
       if (v != grid.nodata()) {

@@ -2,6 +2,7 @@
 
 #include "sylva/io/io.hpp"
 #include "sylva/raster/ascii_grid.hpp"
+#include "sylva/raster/geotiff.hpp"
 #include "sylva/report/json.hpp"
 
 #include <doctest/doctest.h>
@@ -89,6 +90,21 @@ TEST_CASE("sylva-raster dtm|dsm|chm on a plane with a box: values, georeference,
   std::size_t r0 = 0, c0 = 0;
   REQUIRE(pf.cell_of(6e5 + 20.3, 6.9e6 + 20.3, r0, c0));
   CHECK(std::abs(pf.at(r0, c0) - 6.0) < 0.12);
+  // GeoTIFF output: the same CHM as the ASCII grid (3 decimals there, float64 here);
+  // the CRS WKT has no EPSG code, so the tool warns that GDAL will not see it
+  const auto t = run_command(tool("sylva-raster") + " chm " + in + " " + tmp("chm.tif") + " --cell 1 --float64");
+  REQUIRE_MESSAGE(t.exit_code == 0, t.output);
+  CHECK(t.output.find("has no EPSG code") != std::string::npos);
+  const auto asc = sylva::raster::read_ascii_grid(tmp("chm.asc"));
+  const auto tif = sylva::raster::read_geotiff(tmp("chm.tif"));
+  REQUIRE(tif.rows() == asc.rows());
+  REQUIRE(tif.cols() == asc.cols());
+  CHECK(tif.x_min() == asc.x_min());
+  CHECK(tif.y_min() == asc.y_min());
+  CHECK(tif.crs() == "PROJCS[\"WGS 84 / UTM zone 33N\"]");  // kept as the citation
+  std::size_t differ = 0;
+  for (std::size_t k = 0; k < asc.size(); ++k) differ += std::abs(tif.values()[k] - asc.values()[k]) > 0.0005 + 1e-9;
+  CHECK(differ == 0);
 }
 
 TEST_CASE("sylva-raster: usage and data errors") {
@@ -96,9 +112,9 @@ TEST_CASE("sylva-raster: usage and data errors") {
   auto r = run_command(tool("sylva-raster") + " slope in.las out.asc");
   CHECK(r.exit_code == 2);
   CHECK(r.output.find("the product must be dsm, dtm or chm") != std::string::npos);
-  r = run_command(tool("sylva-raster") + " dsm in.las out.tif");
+  r = run_command(tool("sylva-raster") + " dsm in.las out.asc --float64");
   CHECK(r.exit_code == 2);
-  CHECK(r.output.find("GeoTIFF output needs GDAL") != std::string::npos);
+  CHECK(r.output.find("--float64 is for GeoTIFF output") != std::string::npos);
   r = run_command(tool("sylva-raster") + " dsm /nonexistent/in.las " + tmp("o.asc"));
   CHECK(r.exit_code == 1);
   CHECK(r.output.find("/nonexistent/in.las") != std::string::npos);
