@@ -43,6 +43,13 @@ for t in 1 2; do
     measure "$peer ${t}t" "$py" "$here/bench_features_peers.py" "$peer" "$pts" 20 "$t" 2 || echo "$peer: failed"
   done
 done
+# PCL (libpcl-dev; bench_pcl is built when it is installed): k-NN covariance + eigen
+# analysis per point (normal + surface variation only), 1 and 2 threads
+if [ -x "$build/tests/bench/bench_pcl" ]; then
+  "$build/tests/bench/bench_pcl" features "$pts" 20 --repeat 2 | sed 's/^RESULT /  /'
+else
+  echo "PCL: bench_pcl not built (apt-get install libpcl-dev, then rebuild with -DSYLVA_BUILD_BENCH=ON)"
+fi
 
 echo
 echo "SVM (RBF, C = 1, gamma = 0.125), 50,000 samples x 8 features, 3 classes"

@@ -19,6 +19,7 @@ peers="${PEERS:-small_gicp,open3d}"
 
 cmake -S "$src" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DSYLVA_BUILD_BENCH=ON >/dev/null
 ninja -C "$build" bench_registration >/dev/null
+ninja -C "$build" bench_pcl >/dev/null 2>&1 || true   # PCL peer, when libpcl-dev is installed
 
 venv="$build/benchenv"
 if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c "import small_gicp, numpy" 2>/dev/null; then
@@ -36,3 +37,7 @@ mkdir -p "$out"
 "$build/tests/bench/bench_registration" "$out" | tee "$build/registration_sylva.txt"
 "$venv/bin/python" "$src/tests/bench/bench_registration_peers.py" "$out" --threads "$threads" --repeat "$repeat" \
   --peers "$peers" --sylva "$build/registration_sylva.txt"
+if [ -x "$build/tests/bench/bench_pcl" ]; then
+  echo "--- PCL 1.13 (1 thread), same pair and initial pose:"
+  "$build/tests/bench/bench_pcl" registration "$out" --repeat "$repeat"
+fi
