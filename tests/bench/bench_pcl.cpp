@@ -15,7 +15,7 @@
 //       included. Prints wall and CPU seconds.
 //   bench_pcl registration DIR [--repeat R]
 //       pcl::GeneralizedIterativeClosestPoint (k = 20 covariances, 1 m correspondence
-//       gate, 64 iterations) and point-to-plane ICP on bench_registration's pair from its
+//       gate, --max-iterations 64, --optimizer-iterations 20) and point-to-plane ICP on bench_registration's pair from its
 //       initial pose; rows `RESULT pcl 1 method time_s iterations planimetric_m altimetric_m`
 //       as bench_registration_peers.py prints them.
 //
@@ -200,22 +200,27 @@ int run_registration(int argc, char** argv) {
   const std::string dir = argv[2];
   const int repeat = option(argc, argv, "--repeat", 3);
   const PointCloud src = io::read(dir + "/bench_source.ply"), tgt = io::read(dir + "/bench_target.ply");
-  Eigen::Vector3d c = Eigen::Vector3d::Zero();
-  for (std::size_t i = 0; i < tgt.size(); ++i) c += tgt.world(i);
-  c /= static_cast<double>(tgt.size());
-  auto shifted = [&](const Eigen::Isometry3d& T) {  // S T S^-1 with S = translation(-c)
+  // PCL works in float: each cloud is centred on its own mean (the source may lie in a
+  // far-away frame), and the transforms are expressed between the two centred frames.
+  auto mean_of = [](const PointCloud& pc) {
+    Eigen::Vector3d m = Eigen::Vector3d::Zero();
+    for (std::size_t i = 0; i < pc.size(); ++i) m += pc.world(i);
+    return (m / static_cast<double>(pc.size())).eval();
+  };
+  const Eigen::Vector3d cs = mean_of(src), c = mean_of(tgt);
+  auto shifted = [&](const Eigen::Isometry3d& T) {  // translate(-c) * T * translate(cs)
     Eigen::Isometry3d S = Eigen::Isometry3d::Identity(), Si = Eigen::Isometry3d::Identity();
     S.translation() = -c;
-    Si.translation() = c;
+    Si.translation() = cs;
     return S * T * Si;
   };
   const Eigen::Isometry3d T0 = shifted(graph::read_transform(dir + "/bench_init.txt"));
   const Eigen::Isometry3d Tref = shifted(graph::read_transform(dir + "/bench_reference.txt"));
-  const auto s = to_pcl(src, c), t = to_pcl(tgt, c);
+  const auto s = to_pcl(src, cs), t = to_pcl(tgt, c);
   auto accuracy = [&](const Eigen::Matrix4d& T, double& planim, double& altim) {
     double sp = 0, sa = 0;
     for (std::size_t i = 0; i < src.size(); ++i) {
-      const Eigen::Vector3d p = src.world(i) - c;
+      const Eigen::Vector3d p = src.world(i) - cs;
       const Eigen::Vector3d d = (T.topLeftCorner<3, 3>() * p + T.topRightCorner<3, 1>()) - (Tref * p);
       sp += d.head<2>().squaredNorm();
       sa += d.z() * d.z();
@@ -223,7 +228,11 @@ int run_registration(int argc, char** argv) {
     planim = std::sqrt(sp / static_cast<double>(src.size()));
     altim = std::sqrt(sa / static_cast<double>(src.size()));
   };
-  const Eigen::Matrix4f guess = T0.matrix().cast<float>();
+  // --from-reference: start at the reference pose (a check of this driver: PCL must stay there)
+  bool from_ref = false;
+  for (int i = 1; i < argc; ++i) from_ref = from_ref || std::string(argv[i]) == "--from-reference";
+  const Eigen::Matrix4f guess = (from_ref ? Tref : T0).matrix().cast<float>();
+  const int max_it = option(argc, argv, "--max-iterations", 64), opt_it = option(argc, argv, "--optimizer-iterations", 20);
   for (const std::string method : {"point_to_plane", "plane_to_plane"}) {
     Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
     int iterations = -1;
@@ -235,8 +244,11 @@ int run_registration(int argc, char** argv) {
         g.setInputTarget(t);
         g.setCorrespondenceRandomness(20);  // k of the covariances
         g.setMaxCorrespondenceDistance(1.0);
-        g.setMaximumIterations(64);
-        g.setTransformationEpsilon(1e-8);
+        g.setMaximumIterations(max_it);
+        g.setMaximumOptimizerIterations(opt_it);
+        g.setTransformationEpsilon(1e-10);
+        g.setRotationEpsilon(1e-10);
+        g.setEuclideanFitnessEpsilon(-1.0);  // stop on the transformation only
         g.align(aligned, guess);
         T = g.getFinalTransformation().cast<double>();
       } else {
@@ -259,8 +271,9 @@ int run_registration(int argc, char** argv) {
         icp.setInputSource(sn);
         icp.setInputTarget(tn);
         icp.setMaxCorrespondenceDistance(1.0);
-        icp.setMaximumIterations(64);
-        icp.setTransformationEpsilon(1e-8);
+        icp.setMaximumIterations(max_it);
+        icp.setTransformationEpsilon(1e-10);
+        icp.setEuclideanFitnessEpsilon(-1.0);
         pcl::PointCloud<PN> al;
         icp.align(al, guess);
         T = icp.getFinalTransformation().cast<double>();
@@ -268,7 +281,7 @@ int run_registration(int argc, char** argv) {
     });
     double planim = 0, altim = 0;
     accuracy(T, planim, altim);
-    std::printf("RESULT pcl 1 %s %.4f %d %.4f %.4f\n", method.c_str(), tm.wall, iterations, planim, altim);
+    std::printf("RESULT pcl 1 %s %.4f %d %.4f %.4f   (cpu %.3f s)\n", method.c_str(), tm.wall, iterations, planim, altim, tm.cpu);
   }
   return 0;
 }
