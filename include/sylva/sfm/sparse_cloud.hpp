@@ -62,10 +62,15 @@ inline PointCloud to_point_cloud(const IncrementalResult& r) {
   c.metadata().scale = Eigen::Vector3d::Constant(scale);
 
   c.resize(n);
-  auto& track = c.add<std::int64_t>("track_id");
-  auto& views = c.add<std::uint32_t>("num_views");
-  auto& err = c.add<float>("reprojection_error_px");
-  auto& angle = c.add<float>("max_angle_deg");
+  c.add<std::int64_t>("track_id");
+  c.add<std::uint32_t>("num_views");
+  c.add<float>("reprojection_error_px");
+  c.add<float>("max_angle_deg");
+  // (references taken after every add: adding a column may move the others)
+  auto& track = *c.attribute("track_id")->as<std::int64_t>();
+  auto& views = *c.attribute("num_views")->as<std::uint32_t>();
+  auto& err = *c.attribute("reprojection_error_px")->as<float>();
+  auto& angle = *c.attribute("max_angle_deg")->as<float>();
 
   // observation index -> camera centre of its (registered) image
   std::unordered_map<std::size_t, std::size_t> image_of;
