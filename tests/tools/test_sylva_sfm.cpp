@@ -4,6 +4,7 @@
 #include "support/run_tool.hpp"
 
 #include "sylva/io/colmap.hpp"
+#include "sylva/io/io.hpp"
 #include "sylva/registration/closed_form.hpp"
 #include "sylva/report/json.hpp"
 #include "sylva/sfm/tracks_io.hpp"
@@ -53,7 +54,8 @@ TEST_CASE("sylva-sfm: simulated block -> COLMAP model, names = image ids, centre
   sfm::write_tracks_csv(tmp("obs.csv"), obs);
   sfm::write_camera_json(tmp("camera.json"), blk.camera);
   const auto r = test::run_command(test::tool("sylva-sfm") + " --tracks " + tmp("obs.csv") + " --camera " + tmp("camera.json") +
-                                   " --out " + tmp("model") + " --json " + tmp("report.json") + " --threads 2 --quiet");
+                                   " --out " + tmp("model") + " --json " + tmp("report.json") + " --cloud " + tmp("cloud.las") +
+                                   " --threads 2 --quiet");
   REQUIRE_MESSAGE(r.exit_code == 0, r.output);
   const auto j = report::Json::parse(test::read_file(tmp("report.json")));
   CHECK(j.at("status").string() == "success");
@@ -74,6 +76,17 @@ TEST_CASE("sylva-sfm: simulated block -> COLMAP model, names = image ids, centre
   MESSAGE("sylva-sfm: " << m.images.size() << " of " << registrable << " registrable images, " << m.points3d.size()
                         << " points; centre RMS after similarity " << f.rmse_m << " m");
   CHECK(f.rmse_m < 0.15);
+  // --cloud: the sparse cloud holds the model's points (same count, same positions to
+  // the LAS quantum; sfm::write_sparse_cloud picks the scale from the extent)
+  const PointCloud cloud = io::read(tmp("cloud.las"));
+  CHECK(static_cast<double>(cloud.size()) == j.at("points").number());
+  REQUIRE(cloud.size() == m.points3d.size());
+  Eigen::Vector3d mean_cloud = Eigen::Vector3d::Zero(), mean_model = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < cloud.size(); ++i) mean_cloud += cloud.world(i) / static_cast<double>(cloud.size());
+  for (const auto& p : m.points3d) mean_model += p.xyz / static_cast<double>(m.points3d.size());
+  CHECK((mean_cloud - mean_model).norm() < 1e-3);
+  const auto& views = cloud.get<std::uint32_t>("num_views");
+  CHECK(*std::min_element(views.begin(), views.end()) >= 2u);
   // every 3D point's track refers back to a 2D point that names it
   for (const auto& p : m.points3d) {
     CHECK(p.track.size() >= 2u);
@@ -125,4 +138,64 @@ TEST_CASE("sylva-sfm: bad usage and bad input") {
   CHECK(r.output.find("no initial pair") != std::string::npos);
   struct stat st;
   CHECK(::stat((tmp("m3") + "/images.txt").c_str(), &st) != 0);
+}
+
+TEST_CASE("sylva-sfm --images: SIFT policy on OpenSfM's berlin photos (names = file names), or a clear usage error without OpenCV") {
+  if (!built()) {
+    MESSAGE("skipped: sylva-sfm not built");
+    return;
+  }
+  auto r = test::run_command(test::tool("sylva-sfm") + " --images " + tmp("no_such_dir") + " --out " + tmp("mi"));
+  if (r.exit_code == 2) {
+    // built without sylva::opencv: the usage error says so
+    CHECK(r.output.find("--images needs the OpenCV SIFT feature policy, which this sylva-sfm was built without") != std::string::npos);
+    MESSAGE("sylva-sfm built without OpenCV: --images checked for its usage error only");
+    return;
+  }
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("'" + tmp("no_such_dir") + "' is not a folder") != std::string::npos);
+  r = test::run_command(test::tool("sylva-sfm") + " --images x --tracks y.csv --out " + tmp("mi"));
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("--tracks and --images exclude each other") != std::string::npos);
+  r = test::run_command(test::tool("sylva-sfm") + " --tracks y.csv --camera c.json --ratio 0.7 --out " + tmp("mi"));
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("--ratio needs --images") != std::string::npos);
+  const std::string dir = std::string(SYLVA_DATA_DIR) + "/opensfm_berlin/images";
+  struct stat st;
+  if (::stat((dir + "/01.jpg").c_str(), &st) != 0) {
+    MESSAGE("skipped: " << dir << " missing");
+    return;
+  }
+  // wrong camera size: error names the camera file and both sizes
+  sfm::write_camera_json(tmp("cam_small.json"), sim::PinholeBrown{});
+  r = test::run_command(test::tool("sylva-sfm") + " --images " + dir + " --camera " + tmp("cam_small.json") +
+                        " --max-dimension 400 --max-features 500 --out " + tmp("mi") + " --quiet");
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("cam_small.json: camera is 1280 x 960 pixels, the images in " + dir + " are 3264 x 2448") != std::string::npos);
+  // default camera guess + refinement, small SIFT budget (fast)
+  r = test::run_command(test::tool("sylva-sfm") + " --images " + dir + " --max-dimension 1200 --max-features 3000 --refine-intrinsics" +
+                        " --out " + tmp("mi") + " --json " + tmp("mi.json") + " --write-tracks " + tmp("mi_tracks.csv") +
+                        " --cloud " + tmp("mi.ply") + " --threads 2 --quiet");
+  REQUIRE_MESSAGE(r.exit_code == 0, r.output);
+  const auto j = report::Json::parse(test::read_file(tmp("mi.json")));
+  CHECK(j.at("registered").number() == 3.0);
+  CHECK(j.at("verified_pairs").number() == 3.0);
+  CHECK(j.at("camera_guessed").boolean());
+  const io::ColmapModel m = io::read_colmap_text(tmp("mi"));
+  REQUIRE(m.images.size() == 3u);
+  std::vector<std::string> names;
+  for (const auto& im : m.images) names.push_back(im.name);
+  std::sort(names.begin(), names.end());
+  CHECK(names == std::vector<std::string>{"01.jpg", "02.jpg", "03.jpg"});
+  REQUIRE(m.cameras.size() == 1u);
+  CHECK(m.cameras[0].width_px == 3264);
+  CHECK(m.cameras[0].height_px == 2448);
+  // the written tracks are the reconstruction's input: as many rows as observations
+  const auto obs = sfm::read_tracks_csv(tmp("mi_tracks.csv"));
+  CHECK(static_cast<double>(obs.size()) == j.at("observations").number());
+  const PointCloud cloud = io::read(tmp("mi.ply"));
+  CHECK(static_cast<double>(cloud.size()) == j.at("points").number());
+  CHECK(cloud.size() > 300u);
+  MESSAGE("sylva-sfm --images berlin: " << j.at("tracks").number() << " tracks, " << j.at("points").number() << " points, RMS "
+                                       << j.at("rms_error_px").number() << " px, " << j.at("seconds").number() << " s");
 }
