@@ -4,7 +4,8 @@
 // coordinates) with the reference and initial transforms (4x4 text), for peers
 // (small_gicp, Open3D) to run on the same data.
 //
-// Run: bench_registration [OUT_DIR] [points]
+// Run: bench_registration [OUT_DIR] [points] [translation_eps_m] [rotation_eps_deg]
+//      (tolerances default to the peers' defaults, 1e-3 m and 0.1 deg)
 #include "sylva/graph/tree_tops_io.hpp"
 #include "sylva/io/io.hpp"
 #include "sylva/registration/icp.hpp"
@@ -37,6 +38,7 @@ PointCloud thin(const PointCloud& c, std::size_t n, unsigned seed) {
 int main(int argc, char** argv) {
   const std::string out = argc > 1 ? argv[1] : ".";
   const std::size_t n = argc > 2 ? static_cast<std::size_t>(std::atol(argv[2])) : 100000;
+  const double eps_m = argc > 3 ? std::atof(argv[3]) : 1e-3, eps_deg = argc > 4 ? std::atof(argv[4]) : 0.1;
   BorealPlotPair p = simulate_boreal_plot_pair(exec::par{}, 1);
   const PointCloud src = thin(p.source, n, 1), tgt = thin(p.target, n, 2);
   // initial guess: 1 m / 5 deg off, about the plot centre
@@ -57,8 +59,8 @@ int main(int argc, char** argv) {
       o.method = m;
       o.max_distance_m = {1.0};  // one distance, as the peers are run
       o.max_iterations = 64;
-      o.translation_epsilon_m = 1e-3;  // the peers' default tolerances (small_gicp: 1e-3 m, 0.1 deg)
-      o.rotation_epsilon_rad = 0.1 * M_PI / 180;
+      o.translation_epsilon_m = eps_m;  // the peers' default tolerances (small_gicp: 1e-3 m, 0.1 deg)
+      o.rotation_epsilon_rad = eps_deg * M_PI / 180;
       o.relative_cost_epsilon = 0;
       const auto t0 = std::chrono::steady_clock::now();
       const RegistrationResult r = icp(exec::par{threads}, src, tgt, o, T0);
