@@ -8,7 +8,9 @@
 //   at most A LM iterations) and N outer hybrid iterations (K LM iterations each after
 //   the first). Prints per-outer-iteration seconds, seconds per LM iteration (hybrid vs
 //   plain, both from this run), the ratio of an outer iteration to a plain BA of the
-//   same problem with the same number of LM iterations, totals and peak RSS (getrusage).
+//   same problem with the same number of LM iterations, totals and peak RSS (getrusage),
+//   and the CPU seconds (all threads) of run() and extrapolated to 20 outer iterations
+//   (load-independent: on an idle 2-core machine wall ~ cpu / 2 .. cpu).
 #include "sylva/ba/ba.hpp"
 #include "sylva/sim/dataset.hpp"
 #include "sylva/sim/photogrammetry.hpp"
@@ -31,6 +33,11 @@ double peak_rss_gb() {
   getrusage(RUSAGE_SELF, &u);
   return u.ru_maxrss / 1024.0 / 1024.0;  // kB -> GB
 }
+double cpu_s() {  // user + system CPU of all threads of this process
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_utime.tv_sec + 1e-6 * u.ru_utime.tv_usec + u.ru_stime.tv_sec + 1e-6 * u.ru_stime.tv_usec;
+}
 double load1() {
   double l[3] = {0, 0, 0};
   return getloadavg(l, 3) > 0 ? l[0] : -1.0;
@@ -39,7 +46,7 @@ double load1() {
 
 int main(int argc, char** argv) {
   std::vector<int> sizes;
-  int outer = 5, threads = 2, warm_its = 0, align_its = 100, iterative_above = 3000;
+  int outer = 5, threads = 2, warm_its = ba::HybridAdjustmentOptions{}.warm_solver_max_iterations, align_its = 100, iterative_above = 3000;
   double tie_density = 0.5, mean_views = 0.0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -55,9 +62,9 @@ int main(int argc, char** argv) {
   if (sizes.empty()) sizes = {500, 1000, 2000};
   std::printf("# outer %d, tie density %.2f /m2, mean views %.1f, warm LM its %d, align LM its <= %d, ITERATIVE_SCHUR above %d photos, %d threads\n",
               outer, tie_density, mean_views, warm_its, align_its, iterative_above, threads);
-  std::printf("%6s %8s %9s %8s %6s %7s %5s %7s %7s %5s %8s %8s %6s %6s %8s %6s %6s %5s\n", "photos", "tie_pts", "obs", "lidar", "sim_s",
+  std::printf("%6s %8s %9s %8s %6s %7s %5s %7s %7s %5s %8s %8s %6s %6s %8s %6s %6s %5s %7s %7s %6s\n", "photos", "tie_pts", "obs", "lidar", "sim_s",
               "align_s", "a_its", "outer_s", "assoc_s", "h_its", "plain/it", "hyb/it", "ratio", "settle", "total_s", "x20_s", "rssGB",
-              "load");
+              "load", "cpu_s", "cpu20_s", "r_cpu");
   for (int want : sizes) {
     // photos ~ (L + 120)(L + 90) / (18 * 13.5) for the preset's flight plan over an L x L area
     const double L = 0.5 * (-210.0 + std::sqrt(210.0 * 210.0 - 4.0 * (10800.0 - 243.0 * want)));
@@ -93,14 +100,21 @@ int main(int argc, char** argv) {
     const auto tr = std::chrono::steady_clock::now();
     ba::HybridAdjustment h(block, o);
     h.set_lidar(lidar);
+    const double c0 = cpu_s();
     const auto r = h.run();
+    const double cpu_run = cpu_s() - c0;
+    std::fprintf(stderr, "  alignment: %.1f s wall, %.1f s cpu, %d LM its\n", r.alignment_seconds, r.alignment_cpu_seconds, r.alignment_iterations);
+    // CPU of a warm outer iteration (2, 3, ...): what the remaining ones of 20 cost
+    double cpu_warm = 0.0, cpu_outer = 0.0;
+    for (const auto& it : r.history) cpu_outer += it.cpu_seconds, cpu_warm += it.iteration > 1 ? it.cpu_seconds : 0.0;
+    cpu_warm = r.history.size() >= 2 ? cpu_warm / (r.history.size() - 1) : cpu_outer;
     const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tr).count();
     double outer_s = 0.0, solve_s = 0.0;
     int lm = 0;
     for (const auto& it : r.history) {
       outer_s += it.seconds, solve_s += it.solve_seconds, lm += std::max(1, it.solver_iterations);
-      std::fprintf(stderr, "  outer %2d: %6.2f s (solve %6.2f s, %2d LM its), mean displacement %.4f m, reproj %.3f px, pairs %zu\n",
-                   it.iteration, it.seconds, it.solve_seconds, it.solver_iterations, it.mean_camera_displacement_m,
+      std::fprintf(stderr, "  outer %2d: %6.2f s (cpu %6.1f s, solve %6.2f s, %2d LM its), mean displacement %.4f m, reproj %.3f px, pairs %zu\n",
+                   it.iteration, it.seconds, it.cpu_seconds, it.solve_seconds, it.solver_iterations, it.mean_camera_displacement_m,
                    it.stats.rms_reprojection_px, it.stats.lidar_pairs);
     }
     const double n_out = static_cast<double>(std::max<std::size_t>(1, r.history.size()));
@@ -109,11 +123,13 @@ int main(int argc, char** argv) {
     const double hybrid_per_it = solve_s / std::max(1, lm);
     // an outer iteration vs a plain BA of the same problem with as many LM iterations
     const double ratio = outer_s / (plain_per_it * lm);
+    const double ratio_cpu = cpu_outer / (r.alignment_cpu_seconds / std::max(1, r.alignment_iterations) * lm);
     // whole run() extrapolated to 20 outer iterations (exact when N = 20)
     const double x20 = total_s + (20.0 - static_cast<double>(r.history.size())) * outer_s / n_out;
-    std::printf("%6zu %8zu %9zu %8zu %6.1f %7.1f %5d %7.2f %7.2f %5.1f %8.3f %8.3f %6.2f %6d %8.1f %6.0f %6.2f %5.2f\n", nphotos, ntie, nobs,
+    const double cpu20 = cpu_run + (20.0 - static_cast<double>(r.history.size())) * cpu_warm;
+    std::printf("%6zu %8zu %9zu %8zu %6.1f %7.1f %5d %7.2f %7.2f %5.1f %8.3f %8.3f %6.2f %6d %8.1f %6.0f %6.2f %5.2f %7.0f %7.0f %6.2f\n", nphotos, ntie, nobs,
                 lidar.size(), sim_s, r.alignment_seconds, r.alignment_iterations, outer_s / n_out, assoc_s, lm / n_out, plain_per_it,
-                hybrid_per_it, ratio, r.settled_iteration, total_s, x20, peak_rss_gb(), load1());
+                hybrid_per_it, ratio, r.settled_iteration, total_s, x20, peak_rss_gb(), load1(), cpu_run, cpu20, ratio_cpu);
     std::fflush(stdout);
   }
   return 0;

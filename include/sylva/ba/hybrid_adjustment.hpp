@@ -55,6 +55,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <functional>
 #include <memory>
 #include <string>
@@ -69,6 +70,28 @@ enum class Loss { none, huber, cauchy };
 
 /// Which LiDAR residual the hybrid term uses.
 enum class LidarResidual { point_to_point, point_to_plane };
+
+namespace detail {
+/// PointToPlaneError (n·(X − Y)/σ) with an analytic Jacobian, padded with a second,
+/// always-zero residual: every residual block on a tie point then has 2 rows, like the
+/// reprojections, so Ceres' Schur eliminator uses its fixed-size <2, 3, ·> kernels
+/// instead of the dynamic ones (same cost ½ρ(r₀²), same normal equations).
+class PointToPlaneRow2 final : public ceres::SizedCostFunction<2, 3> {
+public:
+  PointToPlaneRow2(const Eigen::Vector3d& target, const Eigen::Vector3d& n, double sigma) : f_(target, n, sigma) {}
+  bool Evaluate(double const* const* x, double* r, double** J) const override {
+    f_(x[0], r);
+    r[1] = 0.0;
+    if (J && J[0]) {
+      for (int k = 0; k < 3; ++k) J[0][k] = f_.normal[k] / f_.sigma_m, J[0][3 + k] = 0.0;
+    }
+    return true;
+  }
+
+private:
+  PointToPlaneError f_;
+};
+}  // namespace detail
 
 /// Options of HybridAdjustment. σ's are a priori standard deviations.
 struct HybridAdjustmentOptions {
@@ -105,6 +128,11 @@ struct HybridAdjustmentOptions {
   int iterative_schur_above_photos = 3000;  ///< SPARSE_SCHUR up to this many photos, ITERATIVE_SCHUR above
   double settle_m = 0.01;             ///< "settled": mean camera displacement between outer iterations below this, m
   int min_photo_observations = 6;     ///< photos measuring fewer tie points are not oriented (held, left out of the statistics)
+  /// tie points whose starting position (triangulated, else the given one) is behind one
+  /// of their cameras or reprojects farther than this from a measurement are left out
+  /// (held, no residuals): a near-degenerate two-ray triangulation from GNSS poses
+  /// otherwise breaks the first solve. px.
+  double gross_initial_px = 1000.0;
 };
 
 /// Fit statistics of the block at one moment.
@@ -127,6 +155,7 @@ struct HybridIteration {
   int solver_iterations = 0;
   double seconds = 0.0;               ///< association + solve
   double solve_seconds = 0.0;         ///< Ceres only
+  double cpu_seconds = 0.0;           ///< process CPU time (std::clock, all threads) of `seconds`
 };
 
 /// Result of HybridAdjustment::run.
@@ -139,7 +168,9 @@ struct HybridAdjustmentResult {
   std::vector<Eigen::Vector3d> displacement_m;  ///< per photo: final centre − centre after alignment
   std::vector<char> oriented;         ///< per photo: 1 when it took part (>= min_photo_observations)
   double alignment_seconds = 0.0;
+  double alignment_cpu_seconds = 0.0; ///< process CPU time (std::clock, all threads) of the initial alignment
   int alignment_iterations = 0;       ///< LM iterations of the initial alignment
+  std::size_t gross_tie_points = 0;   ///< tie points left out by gross_initial_px
   bool converged = false;             ///< settled by the last iteration
   std::string message;
 };
@@ -192,6 +223,7 @@ public:
     if (o_.outer_iterations < 0) fail("HybridAdjustment: outer_iterations must be >= 0, got ", o_.outer_iterations);
     if (!(o_.sigma_cloud_m > 0.0)) fail("HybridAdjustment: sigma_cloud_m must be > 0, got ", o_.sigma_cloud_m);
     if (!(o_.gate_m > 0.0)) fail("HybridAdjustment: gate_m must be > 0, got ", o_.gate_m);
+    if (!(o_.gross_initial_px > 0.0)) fail("HybridAdjustment: gross_initial_px must be > 0, got ", o_.gross_initial_px);
     if (!(o_.sigma_px > 0.0)) fail("HybridAdjustment: sigma_px must be > 0, got ", o_.sigma_px);
     if (!(o_.sigma_gnss_m.minCoeff() > 0.0)) fail("HybridAdjustment: every sigma_gnss_m must be > 0");
     for (int g : o_.fixed_groups)
@@ -215,6 +247,9 @@ public:
     HybridAdjustmentResult res;
     const bool lidar = o_.use_lidar && o_.outer_iterations > 0;
     if (lidar && (!tree_ || lidar_->empty())) fail("HybridAdjustment: the LiDAR term is on but no LiDAR points were given");
+    given_.assign(b_.tie_points.size(), Eigen::Vector3d::Constant(std::nan("")));
+    for (std::size_t t = 0; t < b_.tie_points.size(); ++t)
+      if (b_.tie_points[t].has_position) given_[t] = b_.tie_points[t].X_m;
     if (o_.triangulate_initial)
       for (auto& t : b_.tie_points) {
         Eigen::Vector3d X;
@@ -224,10 +259,13 @@ public:
       if (!b_.tie_points[t].has_position) fail("HybridAdjustment: tie point ", t, " has no position and cannot be triangulated");
     load();
     build();
+    res.gross_tie_points = gross_;
     res.initial = stats();
     const auto t0 = clock::now();
+    const std::clock_t c0 = std::clock();
     if (o_.initial_alignment) res.alignment_iterations = solve(o_.initial_max_iterations);
     res.alignment_seconds = std::chrono::duration<double>(clock::now() - t0).count();
+    res.alignment_cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
     res.after_alignment = stats();
     std::vector<Eigen::Vector3d> aligned(poses_.size());
     for (std::size_t i = 0; i < poses_.size(); ++i) aligned[i] = centre(i);
@@ -238,6 +276,7 @@ public:
     }
     for (int k = 1; k <= o_.outer_iterations; ++k) {
       const auto ts = clock::now();
+      const std::clock_t cs = std::clock();
       HybridIteration it;
       it.iteration = k;
       if (lidar) {
@@ -263,6 +302,7 @@ public:
       it.max_camera_displacement_m = mx;
       it.stats = stats();
       it.seconds = std::chrono::duration<double>(clock::now() - ts).count();
+      it.cpu_seconds = static_cast<double>(std::clock() - cs) / CLOCKS_PER_SEC;
       res.history.push_back(it);
       if (res.settled_iteration < 0 && it.mean_camera_displacement_m < o_.settle_m) res.settled_iteration = k;
       if (progress && !progress(static_cast<double>(k) / o_.outer_iterations)) {
@@ -338,10 +378,21 @@ private:
     ceres::LossFunction* rl = make_loss(o_.reprojection_loss, o_.reprojection_loss_scale);
     std::size_t nobs = 0;
     active_.assign(b_.tie_points.size(), 0);
+    gross_ = 0;
     for (std::size_t t = 0; t < b_.tie_points.size(); ++t) {
       int n = 0;
       for (const auto& ob : b_.tie_points[t].observations) n += oriented_[static_cast<std::size_t>(ob.photo)];
       active_[t] = n >= 2;
+      if (!active_[t] || plausible(t)) continue;
+      const Eigen::Vector3d& G = given_[t];  // triangulation went wrong: the given position?
+      if (G.allFinite()) {
+        const auto keep = points_[t];
+        points_[t] = {G.x(), G.y(), G.z()};
+        if (plausible(t)) continue;
+        points_[t] = keep;
+      }
+      active_[t] = 0;
+      ++gross_;
     }
     for (std::size_t t = 0; t < b_.tie_points.size(); ++t)
       for (const auto& ob : b_.tie_points[t].observations) {
@@ -385,6 +436,19 @@ private:
       for (auto& p : points_) problem_->SetParameterBlockConstant(p.data());
   }
 
+  /// Tie point t in front of every oriented camera measuring it, within gross_initial_px.
+  bool plausible(std::size_t t) const {
+    for (const auto& ob : b_.tie_points[t].observations) {
+      const auto i = static_cast<std::size_t>(ob.photo);
+      if (!oriented_[i]) continue;
+      double uv[2];
+      if (!project(poses_[i].data(), intr_[static_cast<std::size_t>(b_.photos[i].group)].data(), points_[t].data(), uv)) return false;
+      const double e = std::hypot(uv[0] - ob.xy_px.x(), uv[1] - ob.xy_px.y());
+      if (!(e <= o_.gross_initial_px)) return false;
+    }
+    return true;
+  }
+
   exec::par policy() const { return exec::par{static_cast<unsigned>(std::max(1, o_.threads))}; }
 
   /// PCA normal of the 12 nearest LiDAR points (Hoppe et al. 1992), oriented up.
@@ -407,6 +471,10 @@ private:
     // nearest LiDAR point of every active tie point, in parallel (the tree is read-only)
     const double g2 = o_.gate_m * o_.gate_m;
     constexpr std::size_t none = static_cast<std::size_t>(-1);
+    if (nn_fresh_) {  // stats() after the last solve already found them for these positions
+      for (std::size_t t = 0; t < points_.size(); ++t)
+        if (nn_index_[t] != none && !(nn_sq_[t] <= g2)) nn_index_[t] = none;
+    } else {
     nn_index_.assign(points_.size(), none);
     nn_sq_.assign(points_.size(), 0.0);
     exec::parallel_for(
@@ -421,6 +489,8 @@ private:
           }
         },
         512);
+    }
+    nn_fresh_ = false;
     const bool plane = o_.lidar_residual == LidarResidual::point_to_plane;
     if (plane) {  // normals of the LiDAR points in use that have none yet, in parallel
       std::vector<std::size_t> need;
@@ -443,7 +513,7 @@ private:
     for (std::size_t t = 0; t < points_.size(); ++t) {
       if (nn_index_[t] == none) continue;
       const Eigen::Vector3d& Y = (*lidar_)[nn_index_[t]];
-      ceres::CostFunction* cf = plane ? PointToPlaneError::Create(Y, normals_[nn_index_[t]], o_.sigma_cloud_m)
+      ceres::CostFunction* cf = plane ? static_cast<ceres::CostFunction*>(new detail::PointToPlaneRow2(Y, normals_[nn_index_[t]], o_.sigma_cloud_m))
                                       : PointToCloudError::Create(Y, o_.sigma_cloud_m);
       lidar_blocks_.push_back(problem_->AddResidualBlock(cf, ll, points_[t].data()));
       used_loss = ll != nullptr;
@@ -454,6 +524,7 @@ private:
   }
 
   int solve(int max_iterations) {
+    nn_fresh_ = false;
     ceres::Solver::Options so;
     const bool big = static_cast<int>(poses_.size()) > o_.iterative_schur_above_photos;
     so.linear_solver_type = big ? ceres::ITERATIVE_SCHUR : ceres::SPARSE_SCHUR;
@@ -506,6 +577,9 @@ private:
     s.lidar_pairs = pairs_;
     if (pairs_ > 0 && tree_) {
       const double g2m = o_.gate_m * o_.gate_m;
+      constexpr std::size_t none = static_cast<std::size_t>(-1);
+      nn_index_.assign(points_.size(), none);  // kept for the next associate(): the points stay until solve()
+      nn_sq_.assign(points_.size(), 0.0);
       using Acc = std::pair<double, std::size_t>;
       const Acc acc = exec::parallel_reduce(
           policy(), points_.size(), Acc{0.0, 0},
@@ -515,12 +589,15 @@ private:
               if (!active_[t]) continue;
               const auto& p = points_[t];
               const auto nn = tree_->nearest(Eigen::Vector3d(p[0], p[1], p[2]));
+              nn_index_[t] = nn.index;
+              nn_sq_[t] = nn.sq_dist;
               if (nn.sq_dist <= g2m) a.first += nn.sq_dist, ++a.second;
             }
             return a;
           },
           [](const Acc& x, const Acc& y) { return Acc{x.first + y.first, x.second + y.second}; }, 512);
       s.rms_lidar_m = acc.second ? std::sqrt(acc.first / acc.second) : 0.0;
+      nn_fresh_ = true;
     }
     return s;
   }
@@ -531,8 +608,13 @@ private:
   std::unique_ptr<spatial::KdTree<std::vector<Eigen::Vector3d>, double>> tree_;
   std::vector<Eigen::Vector3d> normals_;
   std::vector<char> normal_done_;                 ///< normals_[i] computed
-  std::vector<std::size_t> nn_index_;             ///< per tie point: nearest LiDAR point (−1: none within the gate)
-  std::vector<double> nn_sq_;
+  // per tie point: nearest LiDAR point (−1: none within the gate) and its squared
+  // distance; filled by associate() or by stats() (mutable cache), fresh until solve()
+  mutable std::vector<std::size_t> nn_index_;
+  mutable std::vector<double> nn_sq_;
+  mutable bool nn_fresh_ = false;
+  std::vector<Eigen::Vector3d> given_;            ///< tie-point positions as given (NaN: none)
+  std::size_t gross_ = 0;
   std::vector<std::array<double, 6>> poses_;
   std::vector<std::array<double, 9>> intr_;
   std::vector<std::array<double, 3>> points_;
