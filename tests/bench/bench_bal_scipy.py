@@ -250,6 +250,87 @@ class Libmv(Problem):
         return Jc, Jp
 
 
+def schur_lm(prob, x0, max_iter=200, tol=1e-12):
+    """A second independent minimiser: Levenberg-Marquardt on the normal equations with
+    the points eliminated (Schur complement; Brown 1958, Triggs et al. 2000 sec. 6.1),
+    Marquardt diagonal damping, Nielsen's damping update. Dense reduced camera system
+    (numpy), 3x3 point blocks inverted in batch. Returns (x, iterations)."""
+    n, cp, nc, npnt = len(prob.ci), prob.cp, prob.nc, prob.np
+    ci, pi = prob.ci, prob.pi
+    order = np.argsort(pi, kind="stable")
+    # all pairs of observations of the same point (a, b), for the reduced system
+    counts = np.bincount(pi, minlength=npnt)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    pa, pb = [], []
+    for j in range(npnt):
+        idx = order[starts[j]:starts[j] + counts[j]]
+        a, b = np.meshgrid(idx, idx, indexing="ij")
+        pa.append(a.ravel()); pb.append(b.ravel())
+    pa, pb = np.concatenate(pa), np.concatenate(pb)
+    def gsum(idx, vals, m):
+        """Sum rows of vals (n, ...) into m groups by idx (fast np.add.at)."""
+        flat = vals.reshape(len(idx), -1)
+        out = np.empty((m, flat.shape[1]))
+        for k in range(flat.shape[1]):
+            out[:, k] = np.bincount(idx, weights=flat[:, k], minlength=m)
+        return out.reshape((m,) + vals.shape[1:])
+
+    rows = (ci[pa][:, None, None] * cp + np.arange(cp)[None, :, None]) * np.ones((1, 1, cp), dtype=np.int64)
+    cols = (ci[pb][:, None, None] * cp + np.arange(cp)[None, None, :]) * np.ones((1, cp, 1), dtype=np.int64)
+    rows, cols = rows.ravel(), cols.ravel()
+    x = x0.copy()
+    r = prob.residual(x)
+    cost = 0.5 * float(r @ r)
+    lam, nu = 1e-4, 2.0
+    it = 0
+    for it in range(1, max_iter + 1):
+        _, Jc, Jp = prob.project(x, True)
+        rr = r.reshape(n, 2)
+        U = gsum(ci, np.einsum("nki,nkj->nij", Jc, Jc), nc)
+        V = gsum(pi, np.einsum("nki,nkj->nij", Jp, Jp), npnt)
+        W = np.einsum("nki,nkj->nij", Jc, Jp)  # per observation, cp x 3
+        gc = gsum(ci, np.einsum("nki,nk->ni", Jc, rr), nc)
+        gp = gsum(pi, np.einsum("nki,nk->ni", Jp, rr), npnt)
+        while True:
+            Us = U + lam * np.einsum("nii->ni", U)[:, :, None] * np.eye(cp)[None]
+            Vs = V + lam * np.einsum("nii->ni", V)[:, :, None] * np.eye(3)[None] + 1e-12 * np.eye(3)[None]
+            Vi = np.linalg.inv(Vs)
+            WV = np.einsum("nij,njk->nik", W, Vi[pi])  # W_a V^-1 per observation
+            blk = np.einsum("nik,nlk->nil", WV[pa], W[pb])  # W_a V^-1 W_b^T
+            S = -sp.coo_matrix((blk.ravel(), (rows, cols)), shape=(nc * cp, nc * cp)).toarray()
+            for i in range(nc):
+                S[i * cp:(i + 1) * cp, i * cp:(i + 1) * cp] += Us[i]
+            Vg = np.einsum("nij,nj->ni", Vi, gp)  # V^-1 gp per point
+            rhs = -gc + gsum(ci, np.einsum("nij,nj->ni", W, Vg[pi]), nc)
+            try:
+                dc = np.linalg.solve(S, rhs.ravel()).reshape(nc, cp)
+            except np.linalg.LinAlgError:
+                lam *= nu; nu *= 2; continue
+            t = gsum(pi, np.einsum("nij,ni->nj", W, dc[ci]), npnt)
+            dp = -np.einsum("nij,nj->ni", Vi, gp + t)
+            dx = np.concatenate([dc.ravel(), dp.ravel()])
+            xn = x + dx
+            rn = prob.residual(xn)
+            cn = 0.5 * float(rn @ rn)
+            # predicted decrease of the damped model
+            pred = -float(np.concatenate([gc.ravel(), gp.ravel()]) @ dx) * 0.5 + 0.5 * lam * (
+                float(np.einsum("ni,ni->", np.einsum("nii->ni", U) * dc, dc)) + float(np.einsum("ni,ni->", np.einsum("nii->ni", V) * dp, dp)))
+            if cn < cost:
+                rho = (cost - cn) / max(pred, 1e-300)
+                done = (cost - cn) <= tol * cost or np.linalg.norm(dx) <= tol * (np.linalg.norm(x) + tol)
+                x, r, cost = xn, rn, cn
+                lam *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
+                nu = 2.0
+                break
+            lam *= nu
+            nu *= 2.0
+            if lam > 1e16:
+                return x, it
+        if done:
+            break
+    return x, it
+
+
 def check_jacobian(prob, x, samples=40, seed=1):
     """Max relative difference of the analytic Jacobian vs central differences."""
     rng = np.random.default_rng(seed)
@@ -273,6 +354,8 @@ def main():
     ap.add_argument("--max-nfev", type=int, default=500)
     ap.add_argument("--tol", type=float, default=1e-12, help="ftol = xtol = gtol")
     ap.add_argument("--check", action="store_true", help="check the analytic Jacobian against central differences")
+    ap.add_argument("--method", choices=["trf", "schur-lm"], default="trf",
+                    help="trf: scipy least_squares (default); schur-lm: the Schur-complement LM written here")
     a = ap.parse_args()
     prob = Bal(a.file) if a.kind == "bal" else Libmv(a.file)
     if a.check:
@@ -280,15 +363,20 @@ def main():
     r0 = prob.residual(prob.x0)
     c0 = 0.5 * float(r0 @ r0)
     t0 = time.perf_counter()
-    res = least_squares(prob.residual, prob.x0, jac=prob.jac, jac_sparsity=prob.sparsity, method="trf", x_scale="jac",
-                        tr_solver="lsmr", ftol=a.tol, xtol=a.tol, gtol=a.tol, max_nfev=a.max_nfev)
+    if a.method == "trf":
+        res = least_squares(prob.residual, prob.x0, jac=prob.jac, jac_sparsity=prob.sparsity, method="trf", x_scale="jac",
+                            tr_solver="lsmr", ftol=a.tol, xtol=a.tol, gtol=a.tol, max_nfev=a.max_nfev)
+        xs, nfev, njev, status = res.x, res.nfev, res.njev, res.status
+    else:
+        xs, nfev = schur_lm(prob, prob.x0, max_iter=a.max_nfev, tol=a.tol)
+        njev, status = nfev, 0
     sec = time.perf_counter() - t0
-    r1 = prob.residual(res.x)
+    r1 = prob.residual(xs)
     c1 = 0.5 * float(r1 @ r1)
     rms0 = np.sqrt(2 * c0 / len(r0))
     rms1 = np.sqrt(2 * c1 / len(r1))
-    print(f"scipy-trf {a.kind} {a.file}: residuals={len(r0)} parameters={len(prob.x0)} initial_cost={c0:.10e} final_cost={c1:.10e} "
-          f"rms_px={rms0:.6f}->{rms1:.6f} iterations={res.nfev} njev={res.njev} status={res.status} seconds={sec:.2f} "
+    print(f"{'scipy-trf' if a.method == 'trf' else 'numpy-schur-lm'} {a.kind} {a.file}: residuals={len(r0)} parameters={len(prob.x0)} initial_cost={c0:.10e} final_cost={c1:.10e} "
+          f"rms_px={rms0:.6f}->{rms1:.6f} iterations={nfev} njev={njev} status={status} seconds={sec:.2f} "
           f"scipy={scipy.__version__}")
 
 

@@ -1,6 +1,9 @@
 #include "support/run_tool.hpp"
 
+#include "sylva/ba/treetop_offsets.hpp"
 #include "sylva/io/io.hpp"
+#include "sylva/raster/chm.hpp"
+#include "sylva/raster/dsm.hpp"
 #include "sylva/report/json.hpp"
 
 #include <doctest/doctest.h>
@@ -119,6 +122,77 @@ TEST_CASE("sylva-align: simulated leaf-on block onto its ULS: tie points and cam
   CHECK(svg.find("<svg") != std::string::npos);
   CHECK(svg.find("mean camera displacement") != std::string::npos);
   CHECK(read_file(tmp("disp.svg")).find("<line") != std::string::npos);
+
+  // tree tops: the report's numbers are ba::tree_top_offsets of the written tie points
+  // (after the initial alignment = the --plain --iterations 0 output) against the CHM
+  // of the LAS (0.5 m DSM over the tie-point extent + 5 m, minus the 5 m lowest-point terrain)
+  CHECK(r.output.find("tree tops vs LiDAR CHM") != std::string::npos);
+  const sylva::PointCloud uls = sylva::io::read(d + "/uls.las");
+  sylva::Box2d ext;
+  for (const auto& p : tie_plain) ext.extend(Eigen::Vector2d(p.x(), p.y()));
+  const sylva::raster::Grid dtm = sylva::ba::lowest_point_terrain(uls, 5.0);
+  sylva::raster::DsmOptions so;
+  so.cell_m = 0.5;
+  so.extent = ext.expanded(5.0);
+  const sylva::raster::Grid chm = sylva::raster::chm(sylva::raster::dsm(uls, so), dtm);
+  const auto tb = sylva::ba::tree_top_offsets(tie_plain, chm, dtm), tf = sylva::ba::tree_top_offsets(tie_adj, chm, dtm);
+  const auto& tt = j.at("tree_tops");
+  MESSAGE("tree tops (0.1 tie points/m2: too sparse for crowns, a wiring check): pairs " << tb.count() << " -> " << tf.count() << ", mean "
+                                                                                         << tb.mean_m << " -> " << tf.mean_m << " m, max " << tb.max_m
+                                                                                         << " -> " << tf.max_m << " m");
+  REQUIRE(tb.count() > 0);
+  CHECK(tt.at("initial_alignment").at("pairs").number() == tb.count());
+  CHECK(tt.at("optimisation").at("pairs").number() == tf.count());
+  CHECK(tt.at("initial_alignment").at("mean_m").number() == doctest::Approx(tb.mean_m).epsilon(1e-9));
+  CHECK(tt.at("initial_alignment").at("max_m").number() == doctest::Approx(tb.max_m).epsilon(1e-9));
+  CHECK(tt.at("optimisation").at("mean_m").number() == doctest::Approx(tf.mean_m).epsilon(1e-9));
+  CHECK(tt.at("optimisation").at("max_m").number() == doctest::Approx(tf.max_m).epsilon(1e-9));
+  CHECK(tt.at("optimisation").at("lidar_tops").number() == tf.lidar_tops);
+  CHECK(tt.at("mean_reduction").number() == doctest::Approx(1.0 - tf.mean_m / tb.mean_m));
+  // the plain run's report: before == after
+  const Json jp = Json::parse(read_file(tmp("plain.json")));
+  CHECK(jp.at("tree_tops").at("optimisation").at("mean_m").number() == doctest::Approx(tb.mean_m).epsilon(1e-9));
+  CHECK(jp.at("tree_tops").at("initial_alignment").at("mean_m").number() == doctest::Approx(tb.mean_m).epsilon(1e-9));
+}
+
+TEST_CASE("sylva-align --weight-sweep 0.1:1.0:0.1: ten rows, each the outcome of a single run at that sigma") {
+  if (!have_tool()) return;
+  const std::string d = sim_dir();
+  const std::string common = " --canopy --iterations 2 --threads 2 --treetop-cell 2";
+  const auto r = run_command(tool("sylva-align") + " " + d + "/block.xml " + d + "/uls.las" + common + " --out " + tmp("sweep.xml") + " --json " +
+                             tmp("sweep.json") + " --weight-sweep 0.1:1.0:0.1");
+  REQUIRE_MESSAGE(r.exit_code == 0, r.output);
+  const Json j = Json::parse(read_file(tmp("sweep.json")));
+  const auto& sw = j.at("weight_sweep");
+  REQUIRE(sw.size() == 10);
+  for (std::size_t k = 0; k < 10; ++k) {
+    CHECK(sw.at(k).at("sigma_cloud_m").number() == doctest::Approx(0.1 * (k + 1)));
+    CHECK(sw.at(k).at("final").at("lidar_pairs").number() > 0);
+    CHECK(sw.at(k).at("tree_tops").at("pairs").number() > 0);
+  }
+  // the printed table: a header and one row per sigma
+  CHECK(r.output.find("sigma_cloud_m") != std::string::npos);
+  for (const char* row : {"\n0.100 ", "\n0.500 ", "\n1.000 "}) CHECK(r.output.find(row) != std::string::npos);
+  // a tighter LiDAR sigma pulls the tie points closer to the LiDAR surface
+  CHECK(sw.at(std::size_t{0}).at("final").at("rms_lidar_m").number() < sw.at(std::size_t{9}).at("final").at("rms_lidar_m").number());
+  // the row at the main run's sigma (0.5) is the main run
+  CHECK(sw.at(std::size_t{4}).at("mean_camera_difference_to_main_run_m").number() < 1e-6);
+  CHECK(sw.at(std::size_t{4}).at("final").at("rms_reprojection_px").number() ==
+        doctest::Approx(j.at("before_after").at("optimisation").at("rms_reprojection_px").number()).epsilon(1e-6));
+  // sigma 0.3 re-run alone gives the same outcome as its row
+  const auto s = run_command(tool("sylva-align") + " " + d + "/block.xml " + d + "/uls.las" + common + " --sigma-cloud 0.3 --out " + tmp("s03.xml") +
+                             " --json " + tmp("s03.json") + " --quiet");
+  REQUIRE_MESSAGE(s.exit_code == 0, s.output);
+  const Json js = Json::parse(read_file(tmp("s03.json")));
+  const auto& row = sw.at(std::size_t{2});
+  for (const char* k : {"rms_reprojection_px", "rms_gnss_m", "rms_lidar_m"})
+    CHECK(row.at("final").at(k).number() == doctest::Approx(js.at("before_after").at("optimisation").at(k).number()).epsilon(1e-6));
+  CHECK(row.at("settled_iteration").number() == js.at("settled_iteration").number());
+  CHECK(row.at("tree_tops").at("pairs").number() == js.at("tree_tops").at("optimisation").at("pairs").number());
+  CHECK(row.at("tree_tops").at("mean_m").number() == doctest::Approx(js.at("tree_tops").at("optimisation").at("mean_m").number()).epsilon(1e-6));
+  const auto bad = run_command(tool("sylva-align") + " " + d + "/block.xml " + d + "/uls.las --out " + tmp("x.xml") + " --weight-sweep 1.0:0.1:0.1");
+  CHECK(bad.exit_code == 2);
+  CHECK(bad.output.find("--weight-sweep needs A:B:STEP with 0 < A <= B and STEP > 0") != std::string::npos);
 }
 
 TEST_CASE("sylva-align: a LAS with no points near the block is a clear error (exit 1); bad usage exits 2") {

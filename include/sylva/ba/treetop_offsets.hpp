@@ -16,9 +16,13 @@
 ///  2. tree tops on both CHMs with raster::tree_tops (local maxima, Popescu & Wynne
 ///     2004) and the same TreeTopOptions (window and smoothing in metres);
 ///  3. matching: mutual nearest neighbours in the horizontal plane within
-///     `match_radius_m` (and, if `max_height_difference_m` > 0, |Δh| below it): a
-///     pair (a, b) is kept when b is a's nearest LiDAR top and a is b's nearest
-///     tie-point top — unmatched tops (missed or split crowns) are left out;
+///     `match_radius_m`: a pair (a, b) is kept when b is a's nearest LiDAR top and a
+///     is b's nearest tie-point top — unmatched tops (missed or split crowns) are
+///     left out; optionally (`max_height_difference_m` > 0) pairs whose height
+///     difference deviates from the median height difference of all pairs by more
+///     than that are dropped (the image-matching canopy is biased low as a whole, so
+///     the gate is about the median; it removes a crown matched to a lower
+///     neighbour or to the understorey seen through a leafless crown);
 ///  4. per pair the horizontal offset ‖a_xy − b_xy‖; mean, max, median over pairs.
 ///
 /// The terrain may come from any DTM (raster::dtm of classified ground, or, without
@@ -65,7 +69,8 @@ struct TreeTopOffsetOptions {
   /// Mutual nearest tops farther apart than this are not a pair, m (> 0): above the
   /// expected block offset, below the tree spacing (2–3 m in boreal stands).
   double match_radius_m = 2.5;
-  /// Pairs whose top heights differ by more than this are dropped, m (0: no gate).
+  /// Pairs whose height difference (tie − LiDAR) deviates from the median over all
+  /// pairs by more than this are dropped, m (0: no gate).
   double max_height_difference_m = 0.0;
   /// Area to evaluate (world x/y); unset = where the tie points and the LiDAR CHM
   /// overlap. Tops outside it are ignored.
@@ -192,7 +197,8 @@ raster::Grid canopy_height_grid(const Range& points, const raster::Grid& dtm, do
 /// @brief Mutual-nearest matching of two sets of tree tops (horizontal distance).
 /// @param tie, lidar tops (position x, y world; height_m used for the height gate)
 /// @param radius_m pairs farther apart are dropped (> 0)
-/// @param max_dh_m |height difference| gate, m (0: none)
+/// @param max_dh_m gate on |height difference − median height difference of the
+///        mutual pairs|, m (0: none)
 /// @return pairs in the order of `tie`; O((n + m) · tops per radius²) with a bucket grid.
 /// @throws sylva::Error for radius_m ≤ 0 or max_dh_m < 0.
 inline std::vector<TreeTopPair> match_tree_tops(const std::vector<raster::TreeTop>& tie, const std::vector<raster::TreeTop>& lidar,
@@ -236,8 +242,15 @@ inline std::vector<TreeTopPair> match_tree_tops(const std::vector<raster::TreeTo
     p.lidar_top = Eigen::Vector3d(b.position.x(), b.position.y(), b.height_m);
     p.offset_m = (p.tie_top.head<2>() - p.lidar_top.head<2>()).norm();
     p.height_difference_m = tie[i].height_m - b.height_m;
-    if (max_dh_m > 0.0 && std::abs(p.height_difference_m) > max_dh_m) continue;
     out.push_back(p);
+  }
+  if (max_dh_m > 0.0 && !out.empty()) {
+    std::vector<double> dh;
+    for (const auto& p : out) dh.push_back(p.height_difference_m);
+    std::sort(dh.begin(), dh.end());
+    const double med = dh.size() % 2 ? dh[dh.size() / 2] : 0.5 * (dh[dh.size() / 2 - 1] + dh[dh.size() / 2]);
+    out.erase(std::remove_if(out.begin(), out.end(), [&](const TreeTopPair& p) { return std::abs(p.height_difference_m - med) > max_dh_m; }),
+              out.end());
   }
   return out;
 }
