@@ -5,8 +5,9 @@
 # OpenCV 4.4) are found directly. A full OpenCV install with a CMake config is used
 # when one exists. Result: the INTERFACE IMPORTED target sylva_opencv_imported, and
 # SYLVA_OPENCV_FOUND. sylvaConfig.cmake.in re-creates the target the same way.
+option(SYLVA_WITH_OPENCV "Build the sylva::opencv component (SIFT features for sylva-sfm --images) when OpenCV is found" ON)
 set(SYLVA_OPENCV_FOUND OFF)
-if(NOT TARGET sylva_opencv_imported)
+if(SYLVA_WITH_OPENCV AND NOT TARGET sylva_opencv_imported)
   find_package(OpenCV 4.4 QUIET COMPONENTS core imgproc imgcodecs features2d)
   if(OpenCV_FOUND)
     add_library(sylva_opencv_imported INTERFACE IMPORTED)
