@@ -309,8 +309,11 @@ inline Grid read_geotiff(const std::string& path) {
   } else {
     fail(path, ": not a TIFF file (no II/MM byte-order mark)");
   }
-  auto rd = [&](std::size_t at, std::size_t len) -> std::uint64_t {
+  auto need = [&](std::size_t at, std::size_t len) {
     if (at > n || len > n - at) fail(path, ": truncated (a read of ", len, " bytes at offset ", at, " passes the end, ", n, " bytes)");
+  };
+  auto rd = [&](std::size_t at, std::size_t len) -> std::uint64_t {  // len <= 8
+    need(at, len);
     std::uint64_t v = 0;
     for (std::size_t k = 0; k < len; ++k) {
       const auto byte = static_cast<std::uint64_t>(static_cast<unsigned char>(file[at + (le ? k : len - 1 - k)]));
@@ -450,7 +453,7 @@ inline Grid read_geotiff(const std::string& path) {
     const std::size_t at = static_cast<std::size_t>(value(*so, s)), len = static_cast<std::size_t>(value(*sc, s));
     const std::size_t nrows = std::min(rps, height - r);
     if (len < nrows * width * bps) fail(path, ": strip ", s, " holds ", len, " bytes, ", nrows * width * bps, " needed");
-    rd(at, nrows * width * bps);  // bounds check of the whole strip
+    need(at, nrows * width * bps);  // the whole strip lies in the file
     for (std::size_t q = 0; q < nrows; ++q, ++r)
       for (std::size_t c = 0; c < width; ++c) {
         const std::uint64_t raw = rd(at + (q * width + c) * bps, bps);
