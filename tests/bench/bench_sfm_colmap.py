@@ -133,6 +133,8 @@ def main():
     ap.add_argument("dir")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--json", default="")
+    ap.add_argument("--min-inliers", type=int, default=0,
+                    help="COLMAP mapper abs_pose_min_num_inliers (default: COLMAP's, 30; sylva's is 15)")
     a = ap.parse_args()
     try:
         import pycolmap
@@ -166,6 +168,8 @@ def main():
     opts.multiple_models = False
     opts.num_threads = a.threads
     opts.random_seed = 1
+    if a.min_inliers > 0:
+        opts.mapper.abs_pose_min_num_inliers = a.min_inliers
     last = [None]
 
     def next_image():
@@ -200,10 +204,10 @@ def main():
     c = centres_of(rec)
     names = [n for n in c if n in truth]
     _, _, _, rms = umeyama([c[n] for n in names], [truth[n] for n in names])
-    colmap = dict(mapper=f"COLMAP {pycolmap.__version__} (pycolmap)", registrable=registrable, registered=nreg,
+    colmap = dict(mapper=f"COLMAP {pycolmap.__version__} (pycolmap)" + (f", min inliers {a.min_inliers}" if a.min_inliers else ""), registrable=registrable, registered=nreg,
                   points=rec.num_points3D(), seconds=t_map, seconds_per_registered_image=t_map / nreg,
                   final_stage_seconds=final_stage, rerun_ba_seconds=t_ba, centre_rms_m=rms,
-                  reprojection_rms_px=rec.compute_mean_reprojection_error(), database_seconds=t_db, pairs=n_pairs,
+                  reprojection_mean_px=rec.compute_mean_reprojection_error(), database_seconds=t_db, pairs=n_pairs,
                   matches=n_matches, threads=a.threads)
     sylva = None
     sp = os.path.join(d, "sylva_result.json")
@@ -213,14 +217,14 @@ def main():
     print(f"block: {len(np.unique(images))} images ({registrable} with >= 15 observations), {len(np.unique(tracks))} tracks, "
           f"{len(tracks)} observations; COLMAP database {n_pairs} pairs, {n_matches} matches ({t_db:.1f} s to write)")
     hdr = ("mapper", "registered", "points", "total s", "s / reg. image", "final stage s", "BA re-run s",
-           "reproj. px", "centre RMS m")
+           "mean reproj. px", "centre RMS m")
     print("| " + " | ".join(hdr) + " |")
     print("|" + "---|" * len(hdr))
     for r in ([sylva] if sylva else []) + [colmap]:
         mapper = r["mapper"]
         print(f"| {mapper} | {int(r['registered'])} / {int(r['registrable'])} | {int(r['points'])} | {r['seconds']:.2f} | "
               f"{r['seconds_per_registered_image']:.3f} | {r['final_stage_seconds']:.2f} | {r['rerun_ba_seconds']:.2f} | "
-              f"{r['reprojection_rms_px']:.3f} | {r['centre_rms_m']:.3f} |")
+              f"{r.get('reprojection_mean_px', float('nan')):.3f} | {r['centre_rms_m']:.3f} |")
     if cfg_note:
         print(cfg_note)
     if a.json:
