@@ -2,6 +2,8 @@
 
 #include <doctest/doctest.h>
 
+#include <iomanip>
+
 #include <fstream>
 
 using namespace sylva;
@@ -44,12 +46,14 @@ TEST_CASE("BAL problem-49-7776: counts and the reference initial cost 8.50912460
   o.linear_solver = ceres::ITERATIVE_SCHUR;
   o.max_iterations = 100;
   const auto r2 = ba::solve_bal(q, o);
-  MESSAGE("BAL-49: initial " << r1.initial_cost << ", SPARSE_SCHUR/LM final " << r1.final_cost << " (" << r1.iterations << " it, "
+  MESSAGE(std::setprecision(11) << "BAL-49: initial " << r1.initial_cost << ", SPARSE_SCHUR/LM final " << r1.final_cost << " (" << r1.iterations << " it, "
                              << r1.seconds << " s, RMS " << r1.final_rms_px << " px); ITERATIVE_SCHUR final " << r2.final_cost
                              << " (" << r2.iterations << " it)");
   CHECK(r1.final_cost < 0.03 * r1.initial_cost);
   CHECK(r1.final_cost == doctest::Approx(r2.final_cost).epsilon(1e-4));
-  CHECK(r1.final_cost == doctest::Approx(13344.2).epsilon(1e-4));  // measured (both set-ups, run to 1e-10)
+  // an independent solver written from the README's model (tests/bench/bench_bal_scipy.py,
+  // numpy Schur-complement LM, 100 iterations) reaches 13344.259745 (tests/bench/bench_bal_results.md)
+  CHECK(r1.final_cost == doctest::Approx(13344.259745).epsilon(1e-5));
 }
 
 TEST_CASE("libmv problems: text and binary agree; solves reduce the reprojection RMS below the README's initial RMS") {

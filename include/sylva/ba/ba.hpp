@@ -7,5 +7,6 @@
 #include "sylva/ba/hybrid_adjustment.hpp"
 #include "sylva/ba/solve_problem.hpp"
 #include "sylva/ba/svg_displacement.hpp"
+#include "sylva/ba/treetop_offsets.hpp"
 #include "sylva/io/bal.hpp"
 #include "sylva/io/blocks_exchange_reader.hpp"
