@@ -4,6 +4,9 @@
 #include <doctest/doctest.h>
 
 #include <random>
+#include "../support/error_of.hpp"
+
+using sylva::test::error_of;
 
 using namespace sylva;
 
@@ -54,14 +57,6 @@ io::BlocksExchange small_block(const Eigen::Vector3d& offset) {
     if (t.measurements.size() >= 2) t.has_position = true, t.position = offset + X, be.tie_points.push_back(t);
   }
   return be;
-}
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const sylva::Error& e) {
-    return e.what();
-  }
-  return "";
 }
 }  // namespace
 

@@ -5,6 +5,9 @@
 #include <iomanip>
 
 #include <fstream>
+#include "../support/error_of.hpp"
+
+using sylva::test::error_of;
 
 using namespace sylva;
 
@@ -16,14 +19,6 @@ bool have(const std::string& f) {
   return false;
 }
 std::string tmp(const std::string& name) { return std::string(SYLVA_TEST_TMP) + "/bal_" + name; }
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const sylva::Error& e) {
-    return e.what();
-  }
-  return "";
-}
 }  // namespace
 
 TEST_CASE("BAL problem-49-7776: counts and the reference initial cost 8.50912460680839605629e+05 to 1e-9; solve") {

@@ -14,19 +14,13 @@
 #include <cstdlib>
 #include <functional>
 #include <sstream>
+#include "../support/error_of.hpp"
+
+using sylva::test::error_of;
 
 using namespace sylva;
 
 namespace {
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const sylva::Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 /// A synthetic stand: paraboloid crowns (apex at `tops`, radius 2.5 m, 12-20 m) on a
 /// tilted plane z = 100 + 0.05 x + 0.02 y; the highest crown or the ground at (x, y).

@@ -5,18 +5,13 @@
 #include <doctest/doctest.h>
 
 #include <random>
+#include "../support/error_of.hpp"
+
+using sylva::test::error_of;
 
 using namespace sylva;
 
 namespace {
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const sylva::Error& e) {
-    return e.what();
-  }
-  return "";
-}
 }  // namespace
 
 TEST_CASE("radius_outliers: isolated points are flagged, brute force agrees") {

@@ -10,6 +10,9 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include "../support/error_of.hpp"
+
+using sylva::test::error_of;
 
 using namespace sylva;
 using sylva::test::LabelledCloud;
@@ -20,15 +23,6 @@ std::size_t disagreements(const std::vector<std::uint8_t>& a, const std::vector<
   std::size_t d = 0;
   for (std::size_t i = 0; i < a.size(); ++i) d += a[i] != b[i];
   return d;
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const sylva::Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 /// A small simulated stand: terrain, trees, shrubs, one ULS scan with per-point truth.

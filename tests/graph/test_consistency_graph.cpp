@@ -6,19 +6,14 @@
 #include <functional>
 #include <random>
 #include <string>
+#include "../support/error_of.hpp"
+
+using sylva::test::error_of;
 
 using namespace sylva;
 using graph::Candidate;
 
 namespace {
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
 }  // namespace
 
 TEST_CASE("consistency graph on a hand-computed case: s, the adaptive beta, the height check, the weights") {
@@ -126,18 +121,18 @@ TEST_CASE("find_candidates equals a brute-force radius and height check") {
 
 TEST_CASE("consistency graph and candidate search reject bad input by name") {
   const std::vector<Eigen::Vector3d> p{{0, 0, 0}, {1, 0, 0}};
-  CHECK(message_of([&] { graph::find_candidates(p, p, Eigen::Isometry3d::Identity(), 0.0); }) ==
+  CHECK(error_of([&] { graph::find_candidates(p, p, Eigen::Isometry3d::Identity(), 0.0); }) ==
         "find_candidates: radius 0 m must be > 0");
-  CHECK(message_of([&] { graph::find_candidates(p, p, Eigen::Isometry3d::Identity(), 5.0, {1.0}, {}); }) ==
+  CHECK(error_of([&] { graph::find_candidates(p, p, Eigen::Isometry3d::Identity(), 5.0, {1.0}, {}); }) ==
         "find_candidates: 1 source heights for 2 source tree tops");
   std::vector<Eigen::Vector3d> bad = p;
   bad[1].x() = std::nan("");
-  CHECK(message_of([&] { graph::find_candidates(p, bad, Eigen::Isometry3d::Identity(), 5.0); }) ==
+  CHECK(error_of([&] { graph::find_candidates(p, bad, Eigen::Isometry3d::Identity(), 5.0); }) ==
         "find_candidates: target tree top 1 is not finite");
-  CHECK(message_of([&] { graph::consistency_graph({{0, 5}}, p, p); }) ==
+  CHECK(error_of([&] { graph::consistency_graph({{0, 5}}, p, p); }) ==
         "consistency_graph: candidate 0 has target index 5 >= 2");
   graph::ConsistencyOptions o;
   o.epsilon_m = -1;
-  CHECK(message_of([&] { graph::consistency_graph({{0, 0}}, p, p, {}, {}, o); }) ==
+  CHECK(error_of([&] { graph::consistency_graph({{0, 0}}, p, p, {}, {}, o); }) ==
         "consistency_graph: epsilon -1 m must be >= 0");
 }

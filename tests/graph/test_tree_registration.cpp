@@ -7,6 +7,9 @@
 #include <algorithm>
 #include <functional>
 #include <string>
+#include "../support/error_of.hpp"
+
+using sylva::test::error_of;
 
 using namespace sylva;
 using namespace sylva::graph;
@@ -27,15 +30,6 @@ const TreeTops& stand() {
     return simulate_stand(o);
   }();
   return map;
-}
-
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
 }
 
 struct Medians {
@@ -185,13 +179,13 @@ TEST_CASE("bad input gives 'no registration', never a pose reported as success")
   // malformed values are errors
   TreeTops nan = trial.machine;
   nan.positions[4].z() = std::nan("");
-  CHECK(message_of([&] { register_tree_tops(nan, map, trial.T_map_machine_init); }) ==
+  CHECK(error_of([&] { register_tree_tops(nan, map, trial.T_map_machine_init); }) ==
         "register_tree_tops: machine tree top 4 is not finite");
   TreeTops wrong_h = trial.machine;
   wrong_h.heights_m.pop_back();
-  CHECK(message_of([&] { register_tree_tops(wrong_h, map, trial.T_map_machine_init); }).find("machine tree heights for") !=
+  CHECK(error_of([&] { register_tree_tops(wrong_h, map, trial.T_map_machine_init); }).find("machine tree heights for") !=
         std::string::npos);
-  CHECK(message_of([] { parse_pose_strategy("best"); }).find("unknown pose strategy 'best'") != std::string::npos);
+  CHECK(error_of([] { parse_pose_strategy("best"); }).find("unknown pose strategy 'best'") != std::string::npos);
   CHECK(parse_pose_strategy("4") == PoseStrategy::hypothesis_fusion);
   CHECK(parse_pose_strategy("max-score") == PoseStrategy::max_score);
 }

@@ -6,19 +6,14 @@
 
 #include <functional>
 #include <string>
+#include "../support/error_of.hpp"
+
+using sylva::test::error_of;
 
 using namespace sylva;
 using graph::Graph;
 
 namespace {
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
 }  // namespace
 
 TEST_CASE("Graph merges duplicate and reversed edges and keeps sorted neighbour lists") {
@@ -39,8 +34,8 @@ TEST_CASE("Graph merges duplicate and reversed edges and keeps sorted neighbour 
 }
 
 TEST_CASE("Graph rejects bad edges naming the edge") {
-  CHECK(message_of([] { Graph(3, {{0, 1}, {1, 3}}); }) == "Graph: edge 1 (1, 3) has a vertex id >= 3");
-  CHECK(message_of([] { Graph(3, {{2, 2}}); }) == "Graph: edge 0 is a loop at vertex 2 (the graph must be simple)");
+  CHECK(error_of([] { Graph(3, {{0, 1}, {1, 3}}); }) == "Graph: edge 1 (1, 3) has a vertex id >= 3");
+  CHECK(error_of([] { Graph(3, {{2, 2}}); }) == "Graph: edge 0 is a loop at vertex 2 (the graph must be simple)");
 }
 
 TEST_CASE("degeneracy order: core numbers equal naive peeling; later neighbours <= core") {

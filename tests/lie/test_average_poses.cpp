@@ -7,6 +7,9 @@
 #include <random>
 #include <string>
 #include <vector>
+#include "../support/error_of.hpp"
+
+using sylva::test::error_of;
 
 using namespace sylva;
 using Vec6 = Eigen::Matrix<double, 6, 1>;
@@ -29,15 +32,6 @@ std::vector<Eigen::Isometry3d> noisy_samples(const Eigen::Isometry3d& truth, int
     out.push_back(pose(e) * truth);
   }
   return out;
-}
-
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
 }
 
 const Eigen::Isometry3d truth = pose((Vec6() << 12.0, -4.0, 1.5, 0.2, -0.4, 2.1).finished());
@@ -156,18 +150,18 @@ TEST_CASE("Karcher mean is right-invariant; chordal mean is equivariant under a 
 }
 
 TEST_CASE("pose averaging rejects bad input with a message naming the problem") {
-  CHECK(message_of([] { lie::average_poses({}); }).find("no poses") != std::string::npos);
-  CHECK(message_of([] { lie::average_poses({truth, truth}, {1.0}); }).find("1 weights for 2 poses") != std::string::npos);
-  CHECK(message_of([] { lie::average_poses({truth, truth}, {1.0, -2.0}); }).find("weight 1 is -2") != std::string::npos);
-  CHECK(message_of([] { lie::average_poses({truth, truth}, {0.0, 0.0}); }).find("all weights are zero") != std::string::npos);
+  CHECK(error_of([] { lie::average_poses({}); }).find("no poses") != std::string::npos);
+  CHECK(error_of([] { lie::average_poses({truth, truth}, {1.0}); }).find("1 weights for 2 poses") != std::string::npos);
+  CHECK(error_of([] { lie::average_poses({truth, truth}, {1.0, -2.0}); }).find("weight 1 is -2") != std::string::npos);
+  CHECK(error_of([] { lie::average_poses({truth, truth}, {0.0, 0.0}); }).find("all weights are zero") != std::string::npos);
   Eigen::Isometry3d bad = truth;
   bad.translation()[1] = std::nan("");
-  CHECK(message_of([&] { lie::chordal_mean({truth, bad}); }).find("pose 1 has a non-finite entry") != std::string::npos);
+  CHECK(error_of([&] { lie::chordal_mean({truth, bad}); }).find("pose 1 has a non-finite entry") != std::string::npos);
   Eigen::Isometry3d sheared = truth;
   sheared.linear()(0, 1) += 0.5;
-  CHECK(message_of([&] { lie::average_poses({sheared}); }).find("pose 0 has no rotation part") != std::string::npos);
+  CHECK(error_of([&] { lie::average_poses({sheared}); }).find("pose 0 has no rotation part") != std::string::npos);
   Mat6 notpd = Mat6::Identity();
   notpd(2, 2) = -1.0;
-  CHECK(message_of([&] { lie::fuse_poses({truth, truth}, {Mat6::Identity(), notpd}); })
+  CHECK(error_of([&] { lie::fuse_poses({truth, truth}, {Mat6::Identity(), notpd}); })
             .find("covariance 1 is not positive-definite") != std::string::npos);
 }

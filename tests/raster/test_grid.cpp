@@ -3,19 +3,14 @@
 #include "sylva/raster/chm.hpp"
 
 #include <doctest/doctest.h>
+#include "../support/error_of.hpp"
+
+using sylva::test::error_of;
 
 using namespace sylva;
 using raster::Grid;
 
 namespace {
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const sylva::Error& e) {
-    return e.what();
-  }
-  return "";
-}
 }  // namespace
 
 TEST_CASE("Grid: covering snaps to the cell, rows run north to south") {

@@ -13,6 +13,7 @@
 #include <random>
 #include <string>
 #include <vector>
+#include "../support/error_of.hpp"
 
 namespace regtest {
 
@@ -102,15 +103,6 @@ inline Eigen::Vector3d source_centre_in_target(const sylva::registration::Boreal
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < p.source.size(); ++i) c += p.T_target_source * p.source.local(i);
   return c / static_cast<double>(p.source.size());
-}
-
-inline std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const sylva::Error& e) {
-    return e.what();
-  }
-  return "(no exception)";
 }
 
 }  // namespace regtest

@@ -9,6 +9,9 @@
 #include <random>
 #include <string>
 #include <vector>
+#include "../support/error_of.hpp"
+
+using sylva::test::error_of;
 
 using namespace sylva;
 using registration::fit_helmert;
@@ -30,15 +33,6 @@ Eigen::Isometry3d make_pose(double rx, double ry, double rz, double tx, double t
   T.linear() = lie::so3_exp(Eigen::Vector3d(rx, ry, rz));
   T.translation() = Eigen::Vector3d(tx, ty, tz);
   return T;
-}
-
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
 }
 
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
@@ -216,27 +210,27 @@ TEST_CASE("fit_rigid_2d recovers yaw, planimetric shift and a separate vertical 
 
 TEST_CASE("closed-form fits reject degenerate input with a message naming the problem") {
   const std::vector<Eigen::Vector3d> two{{0, 0, 0}, {1, 0, 0}};
-  CHECK(contains(message_of([&] { fit_rigid(two, two); }), "fit_rigid: 2 correspondences, at least 3 needed"));
+  CHECK(contains(error_of([&] { fit_rigid(two, two); }), "fit_rigid: 2 correspondences, at least 3 needed"));
   const std::vector<Eigen::Vector3d> line{{0, 0, 0}, {1, 1, 1}, {2, 2, 2}, {5, 5, 5}};
-  CHECK(contains(message_of([&] { fit_rigid(line, line); }), "source points are collinear"));
+  CHECK(contains(error_of([&] { fit_rigid(line, line); }), "source points are collinear"));
   const std::vector<Eigen::Vector3d> tri{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {3, 2, 1}};
-  CHECK(contains(message_of([&] { fit_rigid(tri, line); }), "target points are collinear"));
-  CHECK(contains(message_of([&] { fit_rigid(tri, tri, {0, 0, 0, 0}); }), "all 4 weights are zero"));
-  CHECK(contains(message_of([&] { fit_rigid(tri, tri, {1, 1, 0, 0}); }),
+  CHECK(contains(error_of([&] { fit_rigid(tri, line); }), "target points are collinear"));
+  CHECK(contains(error_of([&] { fit_rigid(tri, tri, {0, 0, 0, 0}); }), "all 4 weights are zero"));
+  CHECK(contains(error_of([&] { fit_rigid(tri, tri, {1, 1, 0, 0}); }),
                  "only 2 correspondences have a positive weight"));
-  CHECK(contains(message_of([&] { fit_rigid(tri, tri, {1, -1, 1, 1}); }), "weight 1 is -1"));
-  CHECK(contains(message_of([&] { fit_rigid(tri, tri, {1, 1, 1}); }), "3 weights for 4 correspondences"));
+  CHECK(contains(error_of([&] { fit_rigid(tri, tri, {1, -1, 1, 1}); }), "weight 1 is -1"));
+  CHECK(contains(error_of([&] { fit_rigid(tri, tri, {1, 1, 1}); }), "3 weights for 4 correspondences"));
   auto nan = tri;
   nan[2].y() = std::nan("");
-  CHECK(contains(message_of([&] { fit_similarity(nan, tri); }), "fit_similarity: source point 2 is not finite"));
-  CHECK(contains(message_of([&] { fit_helmert(tri, nan); }), "fit_helmert: target point 2 is not finite"));
-  CHECK(contains(message_of([&] { fit_rigid(tri, line); }), "fit_rigid"));
+  CHECK(contains(error_of([&] { fit_similarity(nan, tri); }), "fit_similarity: source point 2 is not finite"));
+  CHECK(contains(error_of([&] { fit_helmert(tri, nan); }), "fit_helmert: target point 2 is not finite"));
+  CHECK(contains(error_of([&] { fit_rigid(tri, line); }), "fit_rigid"));
   const std::vector<Eigen::Vector3d> three{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
-  CHECK(contains(message_of([&] { fit_rigid(tri, three); }), "source has 4 points but target has 3"));
+  CHECK(contains(error_of([&] { fit_rigid(tri, three); }), "source has 4 points but target has 3"));
   const std::vector<Eigen::Vector3d> stacked{{1, 1, 0}, {1, 1, 5}, {1, 1, 9}};
-  CHECK(contains(message_of([&] { fit_rigid_2d(stacked, stacked); }), "same planimetric position"));
-  CHECK(contains(message_of([&] { fit_rigid_2d(std::vector<Eigen::Vector3d>{{0, 0, 0}}, std::vector<Eigen::Vector3d>{{0, 0, 0}}); }),
+  CHECK(contains(error_of([&] { fit_rigid_2d(stacked, stacked); }), "same planimetric position"));
+  CHECK(contains(error_of([&] { fit_rigid_2d(std::vector<Eigen::Vector3d>{{0, 0, 0}}, std::vector<Eigen::Vector3d>{{0, 0, 0}}); }),
                  "fit_rigid_2d: 1 correspondences, at least 2 needed"));
   const std::vector<Eigen::Vector3d> same{{1, 2, 3}, {1, 2, 3}, {1, 2, 3}};
-  CHECK(contains(message_of([&] { fit_rigid(same, same); }), "source points (with positive weight) all coincide"));
+  CHECK(contains(error_of([&] { fit_rigid(same, same); }), "source points (with positive weight) all coincide"));
 }

@@ -8,6 +8,8 @@
 #include <random>
 #include <vector>
 
+using sylva::test::error_of;
+
 using namespace sylva;
 using namespace sylva::registration;
 
@@ -73,8 +75,8 @@ TEST_CASE("cpd: subsamples large clouds, seq == par, bad input") {
   CHECK(m.rmse_altimetric_m < 0.5 * m0.rmse_altimetric_m);
 
   const std::vector<Eigen::Vector3d> two = {{0, 0, 0}, {1, 1, 1}};
-  CHECK(regtest::message_of([&] { cpd(two, two); }) == "cpd: source has 2 points; at least 3 are needed");
+  CHECK(error_of([&] { cpd(two, two); }) == "cpd: source has 2 points; at least 3 are needed");
   CpdOptions bad;
   bad.outlier_weight = 1.0;
-  CHECK(regtest::message_of([&] { cpd(p.source, p.target, bad); }) == "cpd: outlier_weight must be in [0, 1), got 1");
+  CHECK(error_of([&] { cpd(p.source, p.target, bad); }) == "cpd: outlier_weight must be in [0, 1), got 1");
 }

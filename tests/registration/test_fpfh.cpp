@@ -9,6 +9,8 @@
 #include <random>
 #include <vector>
 
+using sylva::test::error_of;
+
 using namespace sylva;
 using namespace sylva::registration;
 
@@ -110,14 +112,14 @@ TEST_CASE("fpfh: the boreal-plot pair from arbitrary initial yaws (coarse succes
 
 TEST_CASE("fpfh: bad input") {
   const std::vector<Eigen::Vector3d> two = {{0, 0, 0}, {1, 1, 1}};
-  CHECK(regtest::message_of([&] { compute_fpfh(two); }) == "compute_fpfh: input has 2 points; at least 3 are needed");
+  CHECK(error_of([&] { compute_fpfh(two); }) == "compute_fpfh: input has 2 points; at least 3 are needed");
   FpfhOptions o;
   o.feature_radius_m = 1.0;
-  CHECK(regtest::message_of([&] { compute_fpfh(terrain(1, 100), o); }) ==
+  CHECK(error_of([&] { compute_fpfh(terrain(1, 100), o); }) ==
         "compute_fpfh: feature_radius_m (1) must exceed normal_radius_m (1.25)");
   o = FpfhOptions{};
   o.keypoint_voxel_m = 0.1;
-  CHECK(regtest::message_of([&] { compute_fpfh(terrain(1, 100), o); }) ==
+  CHECK(error_of([&] { compute_fpfh(terrain(1, 100), o); }) ==
         "compute_fpfh: keypoint_voxel_m (0.1) must be >= support_voxel_m (0.5)");
   // nothing to match: a failed registration, not a wrong pose
   const std::vector<Eigen::Vector3d> flat = [] {

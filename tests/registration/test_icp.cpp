@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+using sylva::test::error_of;
+
 using namespace sylva;
 using namespace sylva::registration;
 
@@ -155,7 +157,7 @@ TEST_CASE("icp: robust kernels (weights by hand) and their effect with gross out
   CHECK(k.weight(0.1) == 0.0);
   CHECK(k.cost(0.2) == doctest::Approx(0.01 / 3));
   CHECK(parse_kernel("cauchy") == KernelType::cauchy);
-  CHECK(regtest::message_of([] { parse_kernel("welsch"); }) ==
+  CHECK(error_of([] { parse_kernel("welsch"); }) ==
         "robust kernel 'welsch' is unknown; use none, huber, cauchy or tukey");
 
   // 25 % of the source replaced by points 0.3-0.8 m off the surface
@@ -214,20 +216,20 @@ TEST_CASE("icp: the distance schedule, history and convergence criteria") {
 TEST_CASE("icp: bad input gives clear errors or converged = false with the reason") {
   const Synthetic s = synthetic(1);
   const std::vector<Eigen::Vector3d> two = {{0, 0, 0}, {1, 0, 0}};
-  CHECK(regtest::message_of([&] { icp(two, s.target); }) == "icp: source has 2 points; at least 3 are needed");
-  CHECK(regtest::message_of([&] { icp(s.source, two); }) == "IcpTarget: target has 2 points; at least 3 are needed");
+  CHECK(error_of([&] { icp(two, s.target); }) == "icp: source has 2 points; at least 3 are needed");
+  CHECK(error_of([&] { icp(s.source, two); }) == "IcpTarget: target has 2 points; at least 3 are needed");
   std::vector<Eigen::Vector3d> bad = s.source;
   bad[17].y() = std::nan("");
-  CHECK(regtest::message_of([&] { icp(bad, s.target); }).find("icp: source point 17 has a non-finite coordinate") == 0);
+  CHECK(error_of([&] { icp(bad, s.target); }).find("icp: source point 17 has a non-finite coordinate") == 0);
   IcpOptions o;
   o.max_distance_m = {};
-  CHECK(regtest::message_of([&] { icp(s.source, s.target, o); }) == "icp: max_distance_m (the distance schedule) is empty");
+  CHECK(error_of([&] { icp(s.source, s.target, o); }) == "icp: max_distance_m (the distance schedule) is empty");
   o.max_distance_m = {1.0, -2.0};
-  CHECK(regtest::message_of([&] { icp(s.source, s.target, o); }) == "icp: max_distance_m[1] must be finite and > 0, got -2");
+  CHECK(error_of([&] { icp(s.source, s.target, o); }) == "icp: max_distance_m[1] must be finite and > 0, got -2");
   IcpTargetOptions no_surfaces;
   no_surfaces.surfaces = false;
   const IcpTarget bare(s.target, no_surfaces);
-  CHECK(regtest::message_of([&] { icp(s.source, bare); }) ==
+  CHECK(error_of([&] { icp(s.source, bare); }) ==
         "icp: point_to_plane needs target normals; build the IcpTarget with surfaces = true");
 
   // no correspondence within the distance: the source 100 m away

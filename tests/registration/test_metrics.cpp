@@ -6,6 +6,8 @@
 
 #include <vector>
 
+using sylva::test::error_of;
+
 using namespace sylva;
 using namespace sylva::registration;
 
@@ -48,10 +50,10 @@ TEST_CASE("registration_metrics: rotation errors grow with the distance from the
   CHECK(m.rmse_planimetric_m == doctest::Approx(1e-3 * std::sqrt(s / 50)).epsilon(1e-4));
   CHECK(m.rmse_altimetric_m < 1e-12);
   const std::vector<Eigen::Vector3d> none;
-  CHECK(regtest::message_of([&] { registration_metrics(none, src, I, I); }) == "registration_metrics: the source is empty");
-  CHECK(regtest::message_of([&] { registration_metrics(src, none, I, I); }) == "registration_metrics: the target is empty");
+  CHECK(error_of([&] { registration_metrics(none, src, I, I); }) == "registration_metrics: the source is empty");
+  CHECK(error_of([&] { registration_metrics(src, none, I, I); }) == "registration_metrics: the target is empty");
   RegistrationMetricsOptions o;
   o.within_m = 0;
-  CHECK(regtest::message_of([&] { registration_metrics(src, src, I, I, o); }) ==
+  CHECK(error_of([&] { registration_metrics(src, src, I, I, o); }) ==
         "registration_metrics: within_m must be > 0, got 0");
 }

@@ -7,6 +7,8 @@
 
 #include <vector>
 
+using sylva::test::error_of;
+
 using namespace sylva;
 using namespace sylva::registration;
 
@@ -107,17 +109,17 @@ TEST_CASE("ndt: seq and par agree bit for bit; translation invariance") {
 TEST_CASE("ndt: bad input") {
   const Synthetic s = synthetic(2);
   const std::vector<Eigen::Vector3d> two = {{0, 0, 0}, {1, 1, 1}};
-  CHECK(regtest::message_of([&] { ndt(two, s.target); }) == "ndt: source has 2 points; at least 3 are needed");
+  CHECK(error_of([&] { ndt(two, s.target); }) == "ndt: source has 2 points; at least 3 are needed");
   NdtOptions o;
   o.voxel_size_m = {0.0};
-  CHECK(regtest::message_of([&] { ndt(s.source, s.target, o); }) == "ndt: voxel_size_m[0] must be finite and > 0, got 0");
+  CHECK(error_of([&] { ndt(s.source, s.target, o); }) == "ndt: voxel_size_m[0] must be finite and > 0, got 0");
   o = NdtOptions{};
   o.outlier_ratio = 1.0;
-  CHECK(regtest::message_of([&] { ndt(s.source, s.target, o); }) == "ndt: outlier_ratio must be in (0, 1), got 1");
+  CHECK(error_of([&] { ndt(s.source, s.target, o); }) == "ndt: outlier_ratio must be in (0, 1), got 1");
   // a target too sparse for any cell
   std::vector<Eigen::Vector3d> sparse;
   for (int i = 0; i < 10; ++i) sparse.emplace_back(10.0 * i, 0.0, 0.0);
-  CHECK(regtest::message_of([&] { ndt(s.source, sparse); }) ==
+  CHECK(error_of([&] { ndt(s.source, sparse); }) ==
         "ndt: no target voxel of 2 m holds 5 points; use larger voxels or a denser target");
   // no cell near any source point
   Eigen::Isometry3d far = s.T_true;

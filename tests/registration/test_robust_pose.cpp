@@ -7,6 +7,8 @@
 #include <random>
 #include <vector>
 
+using sylva::test::error_of;
+
 using namespace sylva;
 using namespace sylva::registration;
 
@@ -82,9 +84,9 @@ TEST_CASE("robust_pose: deterministic for any thread count; no pose from pure ou
     CHECK(!p.message.empty());
   }
   std::vector<Eigen::Vector3d> one(1, Eigen::Vector3d::Zero());
-  CHECK(regtest::message_of([&] { robust_pose(c.src, one); }) ==
+  CHECK(error_of([&] { robust_pose(c.src, one); }) ==
         "robust_pose: 230 source and 1 target points; expected pairs");
   RobustPoseOptions q;
   q.inlier_distance_m = 0;
-  CHECK(regtest::message_of([&] { robust_pose(c.src, c.tgt, q); }) == "robust_pose: inlier_distance_m must be > 0, got 0");
+  CHECK(error_of([&] { robust_pose(c.src, c.tgt, q); }) == "robust_pose: inlier_distance_m must be > 0, got 0");
 }

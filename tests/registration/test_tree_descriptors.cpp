@@ -9,6 +9,8 @@
 #include <random>
 #include <vector>
 
+using sylva::test::error_of;
+
 using namespace sylva;
 using namespace sylva::registration;
 
@@ -126,9 +128,9 @@ TEST_CASE("tree registration: too few trees, bad options") {
   if (q.converged) CHECK(q.correspondences >= 5);
   TreeDescriptorOptions o;
   o.radius_m = -1;
-  CHECK(regtest::message_of([&] { tree_registration(stand(3, 50), stand(3, 50), o); }) ==
+  CHECK(error_of([&] { tree_registration(stand(3, 50), stand(3, 50), o); }) ==
         "tree_descriptors: radius_m must be > 0, got -1");
   std::vector<Eigen::Vector3d> bad = stand(3, 10);
   bad[4].x() = std::nan("");
-  CHECK(regtest::message_of([&] { tree_registration(bad, bad); }) == "tree_registration: source tree 4 has a non-finite coordinate");
+  CHECK(error_of([&] { tree_registration(bad, bad); }) == "tree_registration: source tree 4 has a non-finite coordinate");
 }

@@ -21,6 +21,9 @@
 #include <random>
 #include <set>
 #include <sstream>
+#include "../support/error_of.hpp"
+
+using sylva::test::error_of;
 
 using namespace sylva;
 
@@ -29,15 +32,6 @@ std::string tmp(const std::string& name) { return std::string(SYLVA_TEST_TMP) + 
 std::string berlin() { return std::string(SYLVA_DATA_DIR) + "/opensfm_berlin"; }
 bool exists(const std::string& p) { return std::filesystem::exists(p); }
 
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const sylva::Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 }  // namespace
 
 TEST_CASE("tracks_from_matches: hand-built match graph, union-find components, conflicting track dropped") {
