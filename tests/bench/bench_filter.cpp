@@ -10,6 +10,7 @@
 #include "sylva/filter/tin_densify.hpp"
 #include "sylva/io/las.hpp"
 #include "sylva/sim/uls.hpp"
+#include "bench/bench_timing.hpp"
 
 #include <CGAL/Delaunay_triangulation_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -25,22 +26,8 @@
 using namespace sylva;
 
 namespace {
-struct Timing {
-  double wall = 1e300, cpu = 0;
-};
-template <class F>
-Timing best_of(int repeat, F&& f) {
-  Timing t;
-  for (int r = 0; r < repeat; ++r) {
-    const auto w0 = std::chrono::steady_clock::now();
-    const std::clock_t c0 = std::clock();
-    f();
-    const double w = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
-    const double c = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
-    if (w < t.wall) t = {w, c};
-  }
-  return t;
-}
+using bench::best_of;
+using bench::Timing;
 }  // namespace
 
 int main(int argc, char** argv) {

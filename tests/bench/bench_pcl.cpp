@@ -23,6 +23,7 @@
 #include "sylva/core/point_cloud.hpp"
 #include "sylva/graph/tree_tops_io.hpp"
 #include "sylva/io/io.hpp"
+#include "bench/bench_timing.hpp"
 
 #include <pcl/features/normal_3d.h>
 #include <pcl/features/normal_3d_omp.h>
@@ -50,22 +51,8 @@ using namespace sylva;
 
 namespace {
 
-struct Timing {
-  double wall = 1e300, cpu = 0;
-};
-template <class F>
-Timing best_of(int repeat, F&& f) {
-  Timing t;
-  for (int r = 0; r < repeat; ++r) {
-    const auto w0 = std::chrono::steady_clock::now();
-    const std::clock_t c0 = std::clock();
-    f();
-    const double w = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
-    const double c = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
-    if (w < t.wall) t = {w, c};
-  }
-  return t;
-}
+using bench::best_of;
+using bench::Timing;
 
 int option(int argc, char** argv, const char* name, int def) {
   for (int i = 1; i + 1 < argc; ++i)
@@ -98,6 +85,20 @@ void filter_row(const char* name, const Timing& t, const std::vector<std::uint8_
               100.0 * t1 / std::max<std::size_t>(1, tg), 100.0 * t2 / std::max<std::size_t>(1, n - tg), 100.0 * (t1 + t2) / n);
 }
 
+// Parameters of PCL's ground-filter tutorial scaled to a forest: windows up to 16 m
+// (larger than a crown), slope 1, initial distance 0.5 m, maximum 3 m, 1 m cells.
+template <class Filter>
+void pmf_parameters(Filter& f, const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud) {
+  f.setInputCloud(cloud);
+  f.setMaxWindowSize(16);
+  f.setSlope(1.0f);
+  f.setInitialDistance(0.5f);
+  f.setMaxDistance(3.0f);
+  f.setCellSize(1.0f);
+  f.setBase(2.0f);
+  f.setExponential(true);
+}
+
 int run_pmf(int argc, char** argv) {
   const PointCloud c = io::read(argv[2]);
   const int repeat = option(argc, argv, "--repeat", 3);
@@ -111,19 +112,10 @@ int run_pmf(int argc, char** argv) {
   Eigen::Vector3d lo = c.world(0);
   for (std::size_t i = 1; i < c.size(); ++i) lo = lo.cwiseMin(c.world(i));
   const auto cloud = to_pcl(c, lo);
-  // Parameters of PCL's ground-filter tutorial scaled to a forest: windows up to
-  // 16 m (larger than a crown), slope 1, initial distance 0.5 m, maximum 3 m, 1 m cells.
   std::vector<int> ground;
   const Timing ta = best_of(repeat, [&] {
     pcl::ApproximateProgressiveMorphologicalFilter<pcl::PointXYZ> f;
-    f.setInputCloud(cloud);
-    f.setMaxWindowSize(16);
-    f.setSlope(1.0f);
-    f.setInitialDistance(0.5f);
-    f.setMaxDistance(3.0f);
-    f.setCellSize(1.0f);
-    f.setBase(2.0f);
-    f.setExponential(true);
+    pmf_parameters(f, cloud);
     f.setNumberOfThreads(1);
     ground.clear();
     f.extract(ground);
@@ -135,14 +127,7 @@ int run_pmf(int argc, char** argv) {
   std::vector<std::uint8_t> sub_truth(truth.begin(), truth.begin() + static_cast<long>(ne));
   const Timing te = best_of(1, [&] {
     pcl::ProgressiveMorphologicalFilter<pcl::PointXYZ> f;
-    f.setInputCloud(sub);
-    f.setMaxWindowSize(16);
-    f.setSlope(1.0f);
-    f.setInitialDistance(0.5f);
-    f.setMaxDistance(3.0f);
-    f.setCellSize(1.0f);
-    f.setBase(2.0f);
-    f.setExponential(true);
+    pmf_parameters(f, sub);
     ground.clear();
     f.extract(ground);
   });
