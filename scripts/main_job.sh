@@ -58,8 +58,9 @@ T0
   [ -f "$out/T.txt" ] && { echo "estimated T (detected tops -> map):"; cat "$out/T.txt"; }
 fi
 if have sylva-compare && [ -f "$out/canopy.las" ]; then
-  step "5b. canopy surface vs the full ULS cloud (point-to-point)"
-  "$tools/sylva-compare" --method p2p "$out/canopy.las" "$out/sim/uls.las" --json "$out/compare.json"
+  step "5b. the full ULS cloud vs its canopy surface (point-to-point: how far below it the dropped points lie)"
+  "$tools/sylva-compare" --method p2p "$out/sim/uls.las" "$out/canopy.las" --json "$out/compare.json" \
+    --svg "$out/compare.svg"
 fi
 if have sylva-align && [ -f "$out/canopy.las" ]; then
   step "6. hybrid bundle adjustment + ICP: image block -> ULS canopy surface (sylva-align)"
