@@ -144,6 +144,14 @@ class Problem:
         self.shape = (2 * n, nc * cp + npnt * 3)
         self.sparsity = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=self.shape)
 
+    def residual(self, x):
+        return (self.project(x) - self.xy).reshape(-1)
+
+    def blocks(self, x):
+        """Per-observation Jacobian blocks (camera, point) of the subclass' project()."""
+        _, Jc, Jp = self.project(x, True)
+        return Jc, Jp
+
     def split(self, x):
         return x[:self.nc * self.cp].reshape(self.nc, self.cp), x[self.nc * self.cp:].reshape(self.np, 3)
 
@@ -192,13 +200,6 @@ class Bal(Problem):
         Jp = A @ R
         return pred, Jc, Jp
 
-    def residual(self, x):
-        return (self.project(x) - self.xy).reshape(-1)
-
-    def blocks(self, x):
-        _, Jc, Jp = self.project(x, True)
-        return Jc, Jp
-
 
 class Libmv(Problem):
     def __init__(self, path):
@@ -241,13 +242,6 @@ class Libmv(Problem):
         Jc[:, :, 3:6] = A
         Jp = A @ R
         return pred, Jc, Jp
-
-    def residual(self, x):
-        return (self.project(x) - self.xy).reshape(-1)
-
-    def blocks(self, x):
-        _, Jc, Jp = self.project(x, True)
-        return Jc, Jp
 
 
 def schur_lm(prob, x0, max_iter=200, tol=1e-12):
