@@ -167,12 +167,11 @@ inline GeoTiffInfo write_geotiff(const std::string& path, const Grid& grid, cons
   auto key = [&](std::uint16_t id, std::uint16_t loc, std::uint16_t count, std::uint16_t value) {
     keys.insert(keys.end(), {id, loc, count, value});
   };
-  key(1024, 0, 1, info.crs_encoded ? (geographic ? 2 : 1) : (grid.crs().empty() ? 0 : 32767));  // GTModelTypeGeoKey
+  if (!grid.crs().empty()) key(1024, 0, 1, info.crs_encoded ? (geographic ? 2 : 1) : 32767);  // GTModelTypeGeoKey
   key(1025, 0, 1, 1);                                                                              // RasterPixelIsArea
   if (!citation.empty()) key(1026, 34737, static_cast<std::uint16_t>(std::min<std::size_t>(ascii_params.size(), 65535)), 0);
   if (info.crs_encoded && hcode <= 65535) key(geographic ? 2048 : 3072, 0, 1, static_cast<std::uint16_t>(hcode));
   if (info.crs_encoded && vcode > 0 && vcode <= 65535) key(4096, 0, 1, static_cast<std::uint16_t>(vcode));
-  if (grid.crs().empty()) keys.erase(keys.begin(), keys.begin() + 4);  // no model type without a CRS
   std::vector<std::uint16_t> geo_dir = {1, 1, 0, static_cast<std::uint16_t>(keys.size() / 4)};
   geo_dir.insert(geo_dir.end(), keys.begin(), keys.end());
   char nodata_text[64];
