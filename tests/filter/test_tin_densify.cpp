@@ -224,8 +224,25 @@ TEST_CASE("tin_densify: simulated stands, ground mode and canopy mode against th
                  << " %, under-canopy kept " << pct_under << " %, exposed ground kept " << pct_open << " %");
     CHECK(pct_surf >= 95.0);
     CHECK(pct_open >= 90.0);
-    CHECK(pct_under <= 12.0);
-    CHECK(pct_inner <= 35.0);  // the issue's 5 % is not reached: see TinDensifyOptions::canopy()
+    CHECK(pct_under <= 5.0);
+    // The issue's 5 % of the inner crown is not reached (measured 19.4 / 17.7 %): see
+    // TinDensifyOptions::canopy() for why vertical depth below a Beer-Lambert crown
+    // envelope cannot be told to a few centimetres at this density.
+    CHECK(pct_inner <= 21.0);
+    // the perpendicular labels of earlier releases keep half again as many (30.6 / 28.5 %)
+    filter::TinDensifyOptions perp = filter::TinDensifyOptions::canopy();
+    perp.label_vertical = false;
+    perp.label_distance_m = 0.2;
+    const auto cp = filter::tin_densify(exec::par{2}, st.cloud, perp);
+    std::size_t perp_surf = 0, perp_inner = 0;
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+      perp_surf += truth[i] == static_cast<int>(sim::TruthClass::canopy_surface) && cp.surface[i];
+      perp_inner += truth[i] == static_cast<int>(sim::TruthClass::inner_crown) && cp.surface[i];
+    }
+    MESSAGE(name << " canopy mode, perpendicular 0.2 m labels: top surface kept " << 100.0 * perp_surf / surf
+                 << " %, inner crown kept " << 100.0 * perp_inner / inner << " %");
+    CHECK(perp_inner > inner_kept + inner_kept / 3);
+    CHECK(perp_surf <= surf_kept + surf / 50);  // at most 2 points of the top surface more
     // tiled canopy run agrees with the untiled one
     filter::TinDensifyOptions o = filter::TinDensifyOptions::canopy();
     o.tile_size_m = 20;

@@ -73,6 +73,14 @@ struct TinDensifyOptions {
   /// as max_distance_m. Canopy mode labels tighter than it densifies (the TIN follows
   /// the crowns down to 1 m steps, but a kept point must lie in the top layer).
   double label_distance_m = -1.0;
+  /// Final labels: measure label_distance_m vertically and drop the angle test for
+  /// points above the facet plane (below the canopy surface in canopy mode); points
+  /// on the other side keep the sided test. The perpendicular distance shrinks with
+  /// cos(slope), so on steep crown flanks it keeps points far inside the crown; the
+  /// depth of a nadir beam (or a nadir view) into a crown is vertical. Canopy mode
+  /// default; measured on the simulated stands (see canopy()): inner-crown points
+  /// kept 30.6 → 19.4 % at the same ~96 % of the top surface.
+  bool label_vertical = false;
   /// The same tolerance while densifying, m (>= 0); smaller than the final one so that
   /// the TIN does not creep up low objects in small steps.
   double iteration_tolerance_m = 0.1;
@@ -118,12 +126,20 @@ struct TinDensifyOptions {
   /// The ground-mode defaults (one parameter set for ISPRS samp11 and samp12).
   static TinDensifyOptions ground() { return TinDensifyOptions{}; }
   /// The canopy-mode defaults of the forest use: angles 80°, distance 1 m while
-  /// densifying; kept points within 0.2 m of the final surface (perpendicular), a
-  /// 0.25 m candidate grid so that the TIN follows steep crown flanks, 10 m seeds.
-  /// Measured on the simulated 1 ha stands (50 pulses/m², see tests/filter): ~96–97 %
-  /// of the true top-surface points kept, ~29–32 % of the inner-crown points (Beer–
-  /// Lambert penetration puts a third of the *first* returns deeper than the 0.75 m
-  /// surface layer of the simulator's truth).
+  /// densifying; kept points at most 0.6 m below the final surface, measured
+  /// vertically (label_vertical); a 0.25 m candidate grid so that the TIN follows
+  /// steep crown flanks; 10 m seeds.
+  /// Measured on simulated 40 × 40 m stands (30 pulses/m², tests/filter), leaf-on /
+  /// leaf-off: 96.3 / 96.1 % of the true top-surface points kept, 19.4 / 17.7 % of the
+  /// inner-crown points (9.8 / 9.7 % of those deeper than 1 m, 2.1 % of those deeper
+  /// than 2 m), 4.6 / 4.7 % of the ground, shrub and stem points under crowns, 92.4 /
+  /// 91.8 % of the exposed ground. The simulator's crowns are Beer–Lambert media
+  /// (extinction 1.5/m): a third of the *first* returns lie deeper than its 0.75 m
+  /// surface layer, and depth is continuous across that boundary, so keeping ≥ 95 %
+  /// of the layer with ≤ 5 % of the rest would need the crown envelope to within a
+  /// few centimetres; the TIN's own vertices lie 0–0.25 m (28 %), 0.25–0.5 m (27 %),
+  /// 0.5–0.75 m (15 %) deep. Perpendicular 0.2 m labels (earlier default): 96.4 /
+  /// 97.5 % and 30.6 / 28.5 %.
   static TinDensifyOptions canopy() {
     TinDensifyOptions o;
     o.mode = SurfaceMode::canopy;
@@ -132,7 +148,8 @@ struct TinDensifyOptions {
     o.max_distance_m = 1.0;
     o.max_angle_below_deg = 85.0;
     o.max_distance_below_m = 2.0;
-    o.label_distance_m = 0.2;
+    o.label_distance_m = 0.6;
+    o.label_vertical = true;
     o.surface_tolerance_m = 0.05;
     o.iteration_tolerance_m = 0.1;
     o.thin_cell_m = 0.25;
@@ -204,6 +221,7 @@ inline TinParams make_tin_params(const TinDensifyOptions& o) {
   p.surface_tolerance_m = o.surface_tolerance_m;
   p.iteration_tolerance_m = o.iteration_tolerance_m;
   p.label_distance_m = o.label_distance_m < 0.0 ? o.max_distance_m : o.label_distance_m;
+  p.vertical_labels = o.label_vertical;
   p.min_edge_m = o.min_edge_m;
   p.mirror = o.mirror;
   p.seed_outlier_m = o.seed_outlier_m;

@@ -72,6 +72,7 @@ struct TinParams {
   double max_distance_m = 0.9;
   double max_distance_below_m = 2.5;
   double label_distance_m = 0.9;      ///< max_distance_m of the final labels
+  bool vertical_labels = false;       ///< final labels: vertical offset above the plane, no angles
   double sin_max_angle = 0.37;        ///< sin(max_angle)
   double sin_max_angle_below = 0.75;  ///< sin(max_angle_below)
   double surface_tolerance_m = 0.3;   ///< final labels: |vertical offset| accepted regardless of angle
@@ -200,6 +201,22 @@ private:
     return d * d <= sa * sa * r2;
   }
 
+  /// Vertical offset of (px, py, pz) above the plane of facet f, m (negative below;
+  /// -inf for a degenerate facet, which then fails the sided test).
+  double vertical_offset(double px, double py, double pz, Tin::Face_handle f) const {
+    const auto& A = f->vertex(0)->point();
+    const auto& B = f->vertex(1)->point();
+    const auto& C = f->vertex(2)->point();
+    const double az = vz(f->vertex(0)->info());
+    const double e1x = B.x() - A.x(), e1y = B.y() - A.y(), e1z = vz(f->vertex(1)->info()) - az;
+    const double e2x = C.x() - A.x(), e2y = C.y() - A.y(), e2z = vz(f->vertex(2)->info()) - az;
+    const double nx = e1y * e2z - e1z * e2y;
+    const double ny = e1z * e2x - e1x * e2z;
+    const double nz = e1x * e2y - e1y * e2x;
+    if (!(nz > 0.0)) return -std::numeric_limits<double>::infinity();
+    return (nx * (px - A.x()) + ny * (py - A.y()) + nz * (pz - az)) / nz;
+  }
+
   /// Locates (x, y); for a point on an edge picks, of the two faces, the one whose
   /// opposite vertex has the smaller key (independent of the walk, hence of hints,
   /// thread count and tiling).
@@ -262,6 +279,14 @@ private:
     int nearest = 0;
     const double tolerance = iterating ? p_.iteration_tolerance_m : p_.surface_tolerance_m;
     const double max_distance = iterating ? p_.max_distance_m : p_.label_distance_m;
+    if (!iterating && p_.vertical_labels) {
+      const double v = vertical_offset(px, py, pz, f);
+      if (v >= 0.0) {  // above the facet plane: the vertical offset alone decides
+        e.code = v <= p_.label_distance_m ? TinEval::pass : TinEval::fail;
+        e.score = v;
+        return e;
+      }  // below it: the sided test with the lower thresholds, as while densifying
+    }
     if (facet_test(px, py, pz, f, tolerance, max_distance, true, d, nearest)) {
       e.code = TinEval::pass;
       e.score = d;
