@@ -18,11 +18,10 @@ cmake -S "$src" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release -DSYLVA_BUILD_BE
 ninja -C "$BUILD" bench_compare >/dev/null
 bench="$BUILD/tests/bench/bench_compare"
 [ -x "$bench" ] || { echo "bench_compare not built (needs the cgal component)"; exit 1; }
+# shellcheck source=benchenv.sh
+. "$here/benchenv.sh"
+bench_venv "$BUILD/benchenv" "numpy, open3d, py4dgeo" numpy open3d py4dgeo
 py="$BUILD/benchenv/bin/python"
-if [ ! -x "$py" ]; then
-  python3 -m venv "$BUILD/benchenv"
-  "$BUILD/benchenv/bin/pip" install -q numpy open3d py4dgeo
-fi
 
 big="$DATA/n$N" small="$DATA/n1000000"
 mkdir -p "$big" "$small"

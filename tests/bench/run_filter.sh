@@ -23,11 +23,9 @@ ninja -C "$build" bench_filter >/dev/null
 ninja -C "$build" bench_pcl >/dev/null 2>&1 || true
 
 venv="$build/benchenv"
-if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c "import CSF, laspy, numpy" 2>/dev/null; then
-  echo "run_filter.sh: creating $venv (pip install cloth-simulation-filter laspy numpy)" >&2
-  python3 -m venv "$venv"
-  "$venv/bin/pip" install -q cloth-simulation-filter laspy numpy
-fi
+# shellcheck source=benchenv.sh
+. "$src/tests/bench/benchenv.sh"
+bench_venv "$venv" "CSF, laspy, numpy" cloth-simulation-filter laspy numpy
 las="$build/filter_bench_${points}.las"
 "$build/tests/bench/bench_filter" --points "$points" --out "$las" --repeat "$repeat"
 OMP_NUM_THREADS=1 REPEAT="$repeat" "$venv/bin/python" "$src/tests/bench/bench_filter_peers.py" "$las"
