@@ -102,6 +102,91 @@ TEST_CASE("ReprojectionError: residual equals (projection - measurement) / sigma
   CHECK_FALSE(cf->Evaluate(ptrs, r, nullptr));
 }
 
+/// Largest |a − b| / max(1, max|a|) over the residuals and all Jacobian entries of two
+/// cost functions with the same blocks, evaluated at `blocks`.
+double cost_function_difference(const ceres::CostFunction& a, const ceres::CostFunction& b, const std::vector<std::vector<double>>& blocks) {
+  const int nr = a.num_residuals();
+  REQUIRE(b.num_residuals() == nr);
+  const auto& sizes = a.parameter_block_sizes();
+  REQUIRE(b.parameter_block_sizes() == sizes);
+  std::vector<const double*> ptrs;
+  for (const auto& q : blocks) ptrs.push_back(q.data());
+  std::vector<std::vector<double>> ja(blocks.size()), jb(blocks.size());
+  std::vector<double*> pa, pb;
+  for (std::size_t k = 0; k < blocks.size(); ++k) {
+    ja[k].assign(static_cast<std::size_t>(nr) * sizes[k], 0.0);
+    jb[k].assign(static_cast<std::size_t>(nr) * sizes[k], 1e300);
+    pa.push_back(ja[k].data());
+    pb.push_back(jb[k].data());
+  }
+  std::vector<double> ra(nr), rb(nr);
+  REQUIRE(a.Evaluate(ptrs.data(), ra.data(), pa.data()));
+  REQUIRE(b.Evaluate(ptrs.data(), rb.data(), pb.data()));
+  double worst = 0.0;
+  for (int i = 0; i < nr; ++i) worst = std::max(worst, std::abs(ra[i] - rb[i]) / std::max(1.0, std::abs(ra[i])));
+  for (std::size_t k = 0; k < blocks.size(); ++k) {
+    double scale = 1.0;
+    for (double v : ja[k]) scale = std::max(scale, std::abs(v));
+    for (std::size_t i = 0; i < ja[k].size(); ++i) worst = std::max(worst, std::abs(ja[k][i] - jb[k][i]) / scale);
+  }
+  return worst;
+}
+
+TEST_CASE("ReprojectionErrorAnalytic: residuals and Jacobians equal the autodiff ReprojectionError and central differences") {
+  const std::vector<double> intr = intrinsics();
+  std::mt19937_64 rng(23);
+  std::normal_distribution<double> n(0.0, 1.0);
+  double worst_ad = 0.0, worst_nd = 0.0;
+  // nadir-looking poses (angle ~ pi), oblique ones, and rotations near and at zero
+  // (the Taylor branch of the left Jacobian below 1e-4 rad)
+  const double scales[] = {3.1, 1.0, 0.3, 1e-3, 2e-5, 0.0};
+  for (double sc : scales)
+    for (int k = 0; k < 12; ++k) {
+      Eigen::Vector3d aa = sc * Eigen::Vector3d(1.0 + 0.1 * n(rng), 0.2 * n(rng), 0.2 * n(rng));
+      std::vector<double> pose = {aa.x(), aa.y(), aa.z(), 10 * n(rng), 10 * n(rng), 100.0 + n(rng)};
+      const Eigen::Matrix3d R = ba::matrix_from_angle_axis(aa);
+      const Eigen::Vector3d C(pose[3], pose[4], pose[5]);
+      const Eigen::Vector3d X = C + R.transpose() * Eigen::Vector3d(30 * n(rng), 20 * n(rng), 60.0 + 30 * std::abs(n(rng)));
+      const double u = 640 + 50 * n(rng), v = 480 + 50 * n(rng), sigma = 0.7;
+      std::unique_ptr<ceres::CostFunction> an(ba::ReprojectionError::CreateAnalytic(u, v, sigma));
+      std::unique_ptr<ceres::CostFunction> ad(ba::ReprojectionError::Create(u, v, sigma));
+      const std::vector<std::vector<double>> blocks = {pose, intr, {X.x(), X.y(), X.z()}};
+      worst_ad = std::max(worst_ad, cost_function_difference(*ad, *an, blocks));
+      worst_nd = std::max(worst_nd, jacobian_error(*an, blocks));
+    }
+  MESSAGE("analytic vs autodiff: " << worst_ad << ", vs central differences: " << worst_nd);
+  CHECK(worst_ad < 1e-10);  // rounding: the two evaluate the same formulas in a different order
+  CHECK(worst_nd < 1e-6);
+  // held blocks (Ceres passes null Jacobian pointers): the others are still filled
+  std::vector<double> pose = {3.0, 0.1, -0.05, 1, 2, 100};
+  const Eigen::Matrix3d R = ba::matrix_from_angle_axis(Eigen::Vector3d(pose[0], pose[1], pose[2]));
+  const Eigen::Vector3d X = Eigen::Vector3d(1, 2, 100) + R.transpose() * Eigen::Vector3d(5, -3, 80);
+  std::unique_ptr<ceres::CostFunction> an(ba::ReprojectionError::CreateAnalytic(600, 500, 1.0));
+  std::unique_ptr<ceres::CostFunction> ad(ba::ReprojectionError::Create(600, 500, 1.0));
+  const double* ptrs[3] = {pose.data(), intr.data(), X.data()};
+  double ra[2], rd[2], Jpa[12], Jpd[12], Jxa[6], Jxd[6];
+  double* ja[3] = {Jpa, nullptr, Jxa};
+  double* jd[3] = {Jpd, nullptr, Jxd};
+  REQUIRE(an->Evaluate(ptrs, ra, ja));
+  REQUIRE(ad->Evaluate(ptrs, rd, jd));
+  double e = 0.0;
+  for (int i = 0; i < 12; ++i) e = std::max(e, std::abs(Jpa[i] - Jpd[i]));
+  for (int i = 0; i < 6; ++i) e = std::max(e, std::abs(Jxa[i] - Jxd[i]));
+  CHECK(e < 1e-8);
+  // behind the camera: evaluation fails like the autodiff version; bad input names itself
+  std::vector<double> p0 = {0, 0, 0, 0, 0, 0};
+  const double Xb[3] = {0, 0, -5};
+  const double* pb[3] = {p0.data(), intr.data(), Xb};
+  CHECK_FALSE(an->Evaluate(pb, ra, nullptr));
+  bool threw = false;
+  try {
+    ba::ReprojectionErrorAnalytic bad(1.0, 2.0, 0.0);
+  } catch (const sylva::Error& ex) {
+    threw = std::string(ex.what()).find("sigma_px > 0") != std::string::npos;
+  }
+  CHECK(threw);
+}
+
 TEST_CASE("GnssError: hand-computed residual with and without lever arm; Jacobians") {
   // camera rotated 90 deg about z: R_cam_world = Rz(90); R_world_cam = Rz(-90)
   std::vector<double> pose = {0, 0, M_PI / 2, 10, 20, 30};

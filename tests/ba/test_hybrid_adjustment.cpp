@@ -3,9 +3,12 @@
 #include "sylva/sim/photogrammetry.hpp"
 #include "sylva/sim/uls.hpp"
 
+#include "../support/error_of.hpp"
+
 #include <doctest/doctest.h>
 
 #include <chrono>
+#include <random>
 
 using namespace sylva;
 
@@ -146,4 +149,171 @@ TEST_CASE("HybridAdjustment, leaf-off preset: same acceptance") {
   const Case& c = simulated("leaf-off");
   const Outcome r = adjust(c, false);
   check_acceptance(c, r);
+}
+
+namespace {
+
+/// A hand-built block: 4 x 4 nadir photos at 100 m (20 m apart, f = 1000 px,
+/// 1280 x 960, no distortion; the tests hold the intrinsics), tie points on a ground
+/// z = 3 sin(0.2 x) + 3 cos(0.15 y) (slopes both ways: no direction the LiDAR cannot see) every 4 m, measured in
+/// every photo that sees them with 0.3 px noise, GNSS = true centre + `gnss_shift`.
+/// Truth: poses and points as built.
+ba::ImageBlock grid_block(const Eigen::Vector3d& gnss_shift, std::vector<Eigen::Vector3d>* truth_centres = nullptr) {
+  ba::ImageBlock b;
+  ba::PinholeBrown cam;
+  cam.width_px = 1280, cam.height_px = 960;
+  cam.fx_px = cam.fy_px = 1000.0, cam.cx_px = 639.5, cam.cy_px = 479.5;
+  b.groups.push_back(cam);
+  b.group_names.push_back("grid");
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  Eigen::Matrix3d R = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();  // x right = east, y down = south, z = down
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 4; ++i) {
+      ba::BlockPhoto p;
+      p.id = static_cast<int>(b.photos.size());
+      const Eigen::Vector3d C(20.0 * i, 20.0 * j, 100.0);
+      if (truth_centres) truth_centres->push_back(C);
+      // a slightly wrong start: 3 mrad about x, GNSS-based centre
+      p.pose.R_cam_world = ba::matrix_from_angle_axis(Eigen::Vector3d(0.003 * noise(rng), 0.003 * noise(rng), 0.0)) * R;
+      p.has_gnss = true;
+      p.gnss_m = C + gnss_shift + Eigen::Vector3d(0.02 * noise(rng), 0.02 * noise(rng), 0.02 * noise(rng));
+      p.pose.centre_m = p.gnss_m;
+      p.has_imu = true;
+      p.R_imu = p.pose.R_cam_world;
+      b.photos.push_back(p);
+    }
+  for (double y = -20.0; y <= 80.0; y += 4.0)
+    for (double x = -20.0; x <= 80.0; x += 4.0) {
+      ba::BlockTiePoint t;
+      const Eigen::Vector3d X(x + 0.7 * std::sin(y), y + 0.5 * std::cos(x), 3.0 * std::sin(0.2 * x) + 3.0 * std::cos(0.15 * y));
+      for (std::size_t k = 0; k < b.photos.size(); ++k) {
+        const Eigen::Vector3d C(20.0 * (k % 4), 20.0 * (k / 4), 100.0);
+        Eigen::Vector2d uv;
+        if (!ba::project(ba::CameraPose{R, C}, cam, X, uv)) continue;
+        if (uv.x() < 0 || uv.y() < 0 || uv.x() > 1279 || uv.y() > 959) continue;
+        t.observations.push_back({static_cast<int>(k), uv + 0.3 * Eigen::Vector2d(noise(rng), noise(rng))});
+      }
+      if (t.observations.size() >= 2) b.tie_points.push_back(t);
+    }
+  return b;
+}
+
+/// Two measurements whose rays diverge (photo 0 looks 0.5 to the west, photo 1 at
+/// x = 20 m 0.5 to the east): the lines meet at (10, 0, 120), above (behind) the cameras.
+ba::BlockTiePoint diverging_tie_point() {
+  ba::BlockTiePoint t;
+  t.observations.push_back({0, Eigen::Vector2d(639.5 - 500.0, 479.5)});
+  t.observations.push_back({1, Eigen::Vector2d(639.5 + 500.0, 479.5)});
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("HybridAdjustment: gross_initial_px leaves out exactly the planted gross tie points and keeps the rest") {
+  ba::ImageBlock clean = grid_block(Eigen::Vector3d::Zero());
+  std::size_t clean_obs = 0;
+  for (const auto& t : clean.tie_points) clean_obs += t.observations.size();
+  ba::HybridAdjustmentOptions o;
+  o.use_lidar = false;
+  o.outer_iterations = 0;
+  o.sigma_px = 0.3;
+  o.sigma_gnss_m = Eigen::Vector3d(0.05, 0.05, 0.05);
+  o.fix_intrinsics = o.fix_distortion = true;
+  {
+    ba::ImageBlock b = clean;
+    const auto r = ba::HybridAdjustment(b, o).run();
+    CHECK(r.gross_tie_points == 0);
+    CHECK(r.initial.observations == clean_obs);
+  }
+  ba::ImageBlock b = clean;
+  const std::size_t first = b.tie_points.size();
+  // A: triangulates behind the cameras, no given position -> left out
+  b.tie_points.push_back(diverging_tie_point());
+  // B: same rays, but a given position (10, 0, 0) that reprojects 600 px from both
+  //    measurements and lies in front -> kept, at the given position
+  ba::BlockTiePoint tb = diverging_tie_point();
+  tb.has_position = true;
+  tb.X_m = Eigen::Vector3d(10.0, 0.0, 0.0);
+  b.tie_points.push_back(tb);
+  // C: same rays, given position also behind the cameras -> left out
+  ba::BlockTiePoint tc = diverging_tie_point();
+  tc.has_position = true;
+  tc.X_m = Eigen::Vector3d(10.0, 0.0, 150.0);
+  b.tie_points.push_back(tc);
+  {
+    ba::ImageBlock bb = b;
+    const auto r = ba::HybridAdjustment(bb, o).run();
+    CHECK(r.gross_tie_points == 2);                       // A and C
+    CHECK(r.initial.observations == clean_obs + 2);       // every clean measurement + B's two
+    CHECK(bb.tie_points[first + 1].X_m.z() < 50.0);       // B was adjusted from (10, 0, 0), not from behind
+    // A and C are held where they started; the clean points still fit to the noise
+    CHECK(bb.tie_points[first + 2].X_m.z() > 100.0);  // (10, 0, 120) as triangulated
+    CHECK(r.after_alignment.rms_reprojection_px < 20.0);  // B's 600 px residuals are robustly down-weighted (Huber)
+  }
+  {
+    ba::ImageBlock bb = b;
+    ba::HybridAdjustmentOptions o5 = o;
+    o5.gross_initial_px = 500.0;  // B's 600 px now counts as gross too
+    const auto r = ba::HybridAdjustment(bb, o5).run();
+    CHECK(r.gross_tie_points == 3);
+    CHECK(r.initial.observations == clean_obs);
+    CHECK(r.after_alignment.rms_reprojection_px < 0.3 * 1.15);  // only clean measurements (σ 0.3 px) remain
+  }
+  ba::HybridAdjustmentOptions bad = o;
+  bad.gross_initial_px = 0.0;
+  CHECK(sylva::test::error_of([&] { ba::HybridAdjustment(b, bad); }).find("gross_initial_px must be > 0") != std::string::npos);
+}
+
+TEST_CASE("HybridAdjustment: warm_solver_max_iterations caps the LM iterations of outer iterations 2.. and matches an uncapped run") {
+  // GNSS 1.5 m too high: the ground (LiDAR = the true surface) pulls the block down
+  std::vector<Eigen::Vector3d> truth;
+  const ba::ImageBlock start = grid_block(Eigen::Vector3d(0.0, 0.0, 1.5), &truth);
+  std::vector<Eigen::Vector3d> lidar;
+  for (double y = -40.0; y <= 100.0; y += 0.5)
+    for (double x = -40.0; x <= 100.0; x += 0.5) lidar.emplace_back(x, y, 3.0 * std::sin(0.2 * x) + 3.0 * std::cos(0.15 * y));
+  ba::HybridAdjustmentOptions o;
+  o.sigma_px = 0.3;
+  o.sigma_gnss_m = Eigen::Vector3d(2.0, 2.0, 4.0);
+  o.sigma_cloud_m = 0.1;
+  o.outer_iterations = 8;
+  o.gross_initial_px = 1000.0;
+  o.threads = 2;
+  o.function_tolerance = 1e-12;
+  o.fix_intrinsics = o.fix_distortion = true;
+  const auto adjust = [&](int warm, ba::ImageBlock& b) {
+    ba::HybridAdjustmentOptions oo = o;
+    oo.warm_solver_max_iterations = warm;
+    ba::HybridAdjustment h(b, oo);
+    h.set_lidar(lidar);
+    return h.run();
+  };
+  ba::ImageBlock capped = start, free = start;
+  const int cap = 2;
+  const auto rc = adjust(cap, capped);
+  const auto rf = adjust(0, free);  // 0: every outer iteration up to solver_max_iterations (25)
+  REQUIRE(rc.history.size() == 8);
+  REQUIRE(rf.history.size() == 8);
+  int max_warm = 0, free_warm = 0;
+  for (std::size_t k = 1; k < rc.history.size(); ++k) max_warm = std::max(max_warm, rc.history[k].solver_iterations);
+  for (std::size_t k = 1; k < rf.history.size(); ++k) free_warm = std::max(free_warm, rf.history[k].solver_iterations);
+  MESSAGE("first outer iteration: " << rc.history[0].solver_iterations << " LM its; warm: capped max " << max_warm << ", uncapped max "
+                                    << free_warm);
+  CHECK(max_warm <= cap);
+  CHECK(max_warm >= 1);
+  CHECK(rc.history[0].solver_iterations == rf.history[0].solver_iterations);  // the first one is not capped
+  CHECK(free_warm > cap);  // the cap did bind (else the comparison below says nothing)
+  // same result: camera centres of the two runs within 2 mm (settle_m is 1 cm; measured
+  // 0.2 mm), and both have removed >= 90 % of the 1.5 m offset (measured: max 0.10 m)
+  double diff = 0.0, err_c = 0.0, err_f = 0.0;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    diff = std::max(diff, (capped.photos[i].pose.centre_m - free.photos[i].pose.centre_m).norm());
+    err_c = std::max(err_c, (capped.photos[i].pose.centre_m - truth[i]).norm());
+    err_f = std::max(err_f, (free.photos[i].pose.centre_m - truth[i]).norm());
+  }
+  MESSAGE("capped vs uncapped: max centre difference " << diff << " m; max error vs truth " << err_c << " / " << err_f << " m");
+  CHECK(diff < 0.002);
+  CHECK(err_c < 0.15);
+  CHECK(err_f < 0.15);
+  CHECK(std::abs(rc.final.rms_reprojection_px - rf.final.rms_reprojection_px) < 0.01);
 }

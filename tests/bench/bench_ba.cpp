@@ -2,6 +2,7 @@
 // bench_ba: hybrid bundle adjustment timing on simulated leaf-on blocks of growing size.
 // Usage: bench_ba [PHOTOS...] [--outer N] [--tie-density D] [--mean-views M]
 //                 [--warm-its K] [--align-its A] [--iterative-above P] [--threads T]
+//                 [--autodiff] [--max-cg C] [--implicit-schur]
 //   default sizes 500 1000 2000; per size: simulate the block (photos ~ PHOTOS; tie
 //   points with mean track length M, 0 = every photo that sees them), a LiDAR canopy
 //   surface (scene surface sampled every 0.5 m), then plain BA (the initial alignment,
@@ -11,6 +12,10 @@
 //   same problem with the same number of LM iterations, totals and peak RSS (getrusage),
 //   and the CPU seconds (all threads) of run() and extrapolated to 20 outer iterations
 //   (load-independent: on an idle 2-core machine wall ~ cpu / 2 .. cpu).
+//   --autodiff: the autodiff ReprojectionError instead of the analytic Jacobian;
+//   --max-cg C: conjugate-gradient iterations per LM step (ITERATIVE_SCHUR);
+//   --implicit-schur: ITERATIVE_SCHUR applies S through the Jacobian (default: explicit S).
+//   stderr: per solve, Ceres' time split (preprocess / residuals / Jacobians / linear solver).
 #include "sylva/ba/ba.hpp"
 #include "sylva/sim/dataset.hpp"
 #include "sylva/sim/photogrammetry.hpp"
@@ -48,6 +53,8 @@ int main(int argc, char** argv) {
   std::vector<int> sizes;
   int outer = 5, threads = 2, warm_its = ba::HybridAdjustmentOptions{}.warm_solver_max_iterations, align_its = 100, iterative_above = 3000;
   double tie_density = 0.5, mean_views = 0.0;
+  bool autodiff = false, implicit_schur = false;
+  int max_cg = ba::HybridAdjustmentOptions{}.max_linear_solver_iterations;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--outer" && i + 1 < argc) outer = std::atoi(argv[++i]);
@@ -57,11 +64,14 @@ int main(int argc, char** argv) {
     else if (a == "--align-its" && i + 1 < argc) align_its = std::atoi(argv[++i]);
     else if (a == "--iterative-above" && i + 1 < argc) iterative_above = std::atoi(argv[++i]);
     else if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
+    else if (a == "--autodiff") autodiff = true;
+    else if (a == "--implicit-schur") implicit_schur = true;
+    else if (a == "--max-cg" && i + 1 < argc) max_cg = std::atoi(argv[++i]);
     else sizes.push_back(std::atoi(a.c_str()));
   }
   if (sizes.empty()) sizes = {500, 1000, 2000};
-  std::printf("# outer %d, tie density %.2f /m2, mean views %.1f, warm LM its %d, align LM its <= %d, ITERATIVE_SCHUR above %d photos, %d threads\n",
-              outer, tie_density, mean_views, warm_its, align_its, iterative_above, threads);
+  std::printf("# outer %d, tie density %.2f /m2, mean views %.1f, warm LM its %d, align LM its <= %d, ITERATIVE_SCHUR above %d photos (max CG %d, %s S), %d threads, %s Jacobian\n",
+              outer, tie_density, mean_views, warm_its, align_its, iterative_above, max_cg, implicit_schur ? "implicit" : "explicit", threads, autodiff ? "autodiff" : "analytic");
   std::printf("%6s %8s %9s %8s %6s %7s %5s %7s %7s %5s %8s %8s %6s %6s %8s %6s %6s %5s %7s %7s %6s\n", "photos", "tie_pts", "obs", "lidar", "sim_s",
               "align_s", "a_its", "outer_s", "assoc_s", "h_its", "plain/it", "hyb/it", "ratio", "settle", "total_s", "x20_s", "rssGB",
               "load", "cpu_s", "cpu20_s", "r_cpu");
@@ -97,13 +107,23 @@ int main(int argc, char** argv) {
     o.warm_solver_max_iterations = warm_its;
     o.initial_max_iterations = align_its;
     o.iterative_schur_above_photos = iterative_above;
+    o.analytic_jacobian = !autodiff;
+    o.max_linear_solver_iterations = max_cg;
+    o.explicit_schur_complement = !implicit_schur;
     const auto tr = std::chrono::steady_clock::now();
     ba::HybridAdjustment h(block, o);
     h.set_lidar(lidar);
     const double c0 = cpu_s();
     const auto r = h.run();
     const double cpu_run = cpu_s() - c0;
-    std::fprintf(stderr, "  alignment: %.1f s wall, %.1f s cpu, %d LM its\n", r.alignment_seconds, r.alignment_cpu_seconds, r.alignment_iterations);
+    const auto split = [](const ba::SolveTimes& t) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "pre %.2f, res %.2f, jac %.2f, lin %.2f s (%d lin its)", t.preprocessor_seconds, t.residual_seconds,
+                    t.jacobian_seconds, t.linear_solver_seconds, t.linear_solver_iterations);
+      return std::string(buf);
+    };
+    std::fprintf(stderr, "  alignment: %.1f s wall, %.1f s cpu, %d LM its [%s]\n", r.alignment_seconds, r.alignment_cpu_seconds,
+                 r.alignment_iterations, split(r.alignment_times).c_str());
     // CPU of a warm outer iteration (2, 3, ...): what the remaining ones of 20 cost
     double cpu_warm = 0.0, cpu_outer = 0.0;
     for (const auto& it : r.history) cpu_outer += it.cpu_seconds, cpu_warm += it.iteration > 1 ? it.cpu_seconds : 0.0;
@@ -113,9 +133,9 @@ int main(int argc, char** argv) {
     int lm = 0;
     for (const auto& it : r.history) {
       outer_s += it.seconds, solve_s += it.solve_seconds, lm += std::max(1, it.solver_iterations);
-      std::fprintf(stderr, "  outer %2d: %6.2f s (cpu %6.1f s, solve %6.2f s, %2d LM its), mean displacement %.4f m, reproj %.3f px, pairs %zu\n",
+      std::fprintf(stderr, "  outer %2d: %6.2f s (cpu %6.1f s, solve %6.2f s, %2d LM its), mean displacement %.4f m, reproj %.3f px, pairs %zu [%s]\n",
                    it.iteration, it.seconds, it.cpu_seconds, it.solve_seconds, it.solver_iterations, it.mean_camera_displacement_m,
-                   it.stats.rms_reprojection_px, it.stats.lidar_pairs);
+                   it.stats.rms_reprojection_px, it.stats.lidar_pairs, split(it.solve_times).c_str());
     }
     const double n_out = static_cast<double>(std::max<std::size_t>(1, r.history.size()));
     const double assoc_s = (outer_s - solve_s) / n_out;

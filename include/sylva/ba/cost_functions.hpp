@@ -5,6 +5,8 @@
 ///        camera model's BalReprojectionError. Each is a small templated struct whose
 ///        `operator()` works with double, float and ceres::Jet; `Create` wraps it in a
 ///        ceres::AutoDiffCostFunction (the problem takes ownership).
+///        ReprojectionErrorAnalytic (ReprojectionError::CreateAnalytic) is the same
+///        residual with a hand-derived Jacobian, used by HybridAdjustment.
 ///
 /// Residuals are whitened (divided by the a priori σ), so ½‖r‖² summed over a problem
 /// is the negative log-likelihood up to a constant and χ²-comparable across terms.
@@ -20,6 +22,7 @@
 
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/rotation.h>
+#include <ceres/sized_cost_function.h>
 
 #include <Eigen/Core>
 
@@ -52,10 +55,124 @@ struct ReprojectionError {
   }
 
   /// Autodiff cost function: 2 residuals; blocks pose 6, intrinsics 9, point 3.
+  /// (The test oracle of CreateAnalytic.)
   static ceres::CostFunction* Create(double u, double v, double sigma_px = 1.0) {
     return new ceres::AutoDiffCostFunction<ReprojectionError, 2, 6, 9, 3>(new ReprojectionError(u, v, sigma_px));
   }
+
+  /// Same residual with the hand-derived Jacobian (ReprojectionErrorAnalytic): ~3x
+  /// cheaper to evaluate than the 18-parameter Jet. Same blocks.
+  static ceres::CostFunction* CreateAnalytic(double u, double v, double sigma_px = 1.0);
 };
+
+/// @brief ReprojectionError with an analytic Jacobian (pinhole + Brown, angle-axis pose).
+///
+/// Chain rule, with d = X − C, p = R(a) d, (x, y) = (p₀/p₂, p₁/p₂), r² = x² + y²,
+/// ρ = 1 + k1 r² + k2 r⁴ + k3 r⁶, D = k1 + 2 k2 r² + 3 k3 r⁴:
+///  - ∂u/∂(fx, cx, k1, k2, k3, p1, p2) = (x_d, 1, fx x r², fx x r⁴, fx x r⁶, 2 fx x y, fx (r² + 2x²)),
+///    ∂v/∂(fy, cy, k1, k2, k3, p1, p2) = (y_d, 1, fy y r², fy y r⁴, fy y r⁶, fy (r² + 2y²), 2 fy x y);
+///  - ∂(x_d, y_d)/∂(x, y) = [[ρ + 2x²D + 2p1 y + 6p2 x, 2xyD + 2p1 x + 2p2 y],
+///                           [2xyD + 2p1 x + 2p2 y, ρ + 2y²D + 6p1 y + 2p2 x]];
+///  - ∂(x, y)/∂p = [[1/p₂, 0, −x/p₂], [0, 1/p₂, −y/p₂]];
+///  - ∂p/∂X = R, ∂p/∂C = −R, ∂p/∂a = −[p]× J_l(a) with the left Jacobian of SO(3)
+///    J_l(a) = I + (1 − cos θ)/θ² [a]× + (θ − sin θ)/θ³ [a]×², θ = ‖a‖ (series below 1e-4 rad).
+/// Reference: Barfoot (2017) "State Estimation for Robotics", eq. 7.86 (J_l) and 7.185;
+/// Brown (1966) for the distortion. Tested against the autodiff ReprojectionError and
+/// central differences (tests/ba/test_cost_functions.cpp). Thread-safe, O(1).
+class ReprojectionErrorAnalytic final : public ceres::SizedCostFunction<2, 6, 9, 3> {
+public:
+  /// @throws sylva::Error as ReprojectionError.
+  ReprojectionErrorAnalytic(double u, double v, double sigma = 1.0) : u_px_(u), v_px_(v), inv_sigma_(1.0 / sigma) {
+    ReprojectionError check(u, v, sigma);  // validates (throws with its message)
+    (void)check;
+  }
+
+  bool Evaluate(double const* const* x, double* residual, double** J) const override {
+    const double* pose = x[0];
+    const double* in = x[1];
+    const double* X = x[2];
+    // rotation matrix of the angle-axis vector (Rodrigues), row-major
+    const double a0 = pose[0], a1 = pose[1], a2 = pose[2];
+    const double th2 = a0 * a0 + a1 * a1 + a2 * a2;
+    double R[9], A, B, C2;  // R = I + A [a]x + B [a]x^2 (A = sin/θ, B = (1−cos)/θ²); C2 = (θ − sin)/θ³
+    if (th2 > 1e-8) {
+      const double th = std::sqrt(th2), s = std::sin(th), c = std::cos(th);
+      A = s / th;
+      B = (1.0 - c) / th2;
+      C2 = (th - s) / (th2 * th);
+    } else {  // Taylor series (|error| < 1e-17 below θ = 1e-4)
+      A = 1.0 - th2 / 6.0;
+      B = 0.5 - th2 / 24.0;
+      C2 = 1.0 / 6.0 - th2 / 120.0;
+    }
+    // [a]x and [a]x^2 = a aᵀ − θ² I
+    const double K[9] = {0, -a2, a1, a2, 0, -a0, -a1, a0, 0};
+    const double K2[9] = {a0 * a0 - th2, a0 * a1, a0 * a2, a1 * a0, a1 * a1 - th2, a1 * a2, a2 * a0, a2 * a1, a2 * a2 - th2};
+    for (int i = 0; i < 9; ++i) R[i] = (i % 4 == 0 ? 1.0 : 0.0) + A * K[i] + B * K2[i];
+    const double d[3] = {X[0] - pose[3], X[1] - pose[4], X[2] - pose[5]};
+    const double p[3] = {R[0] * d[0] + R[1] * d[1] + R[2] * d[2], R[3] * d[0] + R[4] * d[1] + R[5] * d[2],
+                         R[6] * d[0] + R[7] * d[1] + R[8] * d[2]};
+    if (!(p[2] > 0.0)) return false;
+    const double iz = 1.0 / p[2];
+    const double xn = p[0] * iz, yn = p[1] * iz;
+    const double fx = in[0], fy = in[1], k1 = in[4], k2 = in[5], k3 = in[6], p1 = in[7], p2 = in[8];
+    const double r2 = xn * xn + yn * yn, r4 = r2 * r2, r6 = r4 * r2;
+    const double rad = 1.0 + k1 * r2 + k2 * r4 + k3 * r6;
+    const double xd = xn * rad + 2.0 * p1 * xn * yn + p2 * (r2 + 2.0 * xn * xn);
+    const double yd = yn * rad + p1 * (r2 + 2.0 * yn * yn) + 2.0 * p2 * xn * yn;
+    residual[0] = (fx * xd + in[2] - u_px_) * inv_sigma_;
+    residual[1] = (fy * yd + in[3] - v_px_) * inv_sigma_;
+    if (!J) return true;
+    if (J[1]) {
+      double* Ju = J[1];
+      double* Jv = J[1] + 9;
+      const double su = fx * inv_sigma_, sv = fy * inv_sigma_;
+      Ju[0] = xd * inv_sigma_, Ju[1] = 0.0, Ju[2] = inv_sigma_, Ju[3] = 0.0;
+      Ju[4] = su * xn * r2, Ju[5] = su * xn * r4, Ju[6] = su * xn * r6, Ju[7] = su * 2.0 * xn * yn, Ju[8] = su * (r2 + 2.0 * xn * xn);
+      Jv[0] = 0.0, Jv[1] = yd * inv_sigma_, Jv[2] = 0.0, Jv[3] = inv_sigma_;
+      Jv[4] = sv * yn * r2, Jv[5] = sv * yn * r4, Jv[6] = sv * yn * r6, Jv[7] = sv * (r2 + 2.0 * yn * yn), Jv[8] = sv * 2.0 * xn * yn;
+    }
+    if (!J[0] && !J[2]) return true;
+    // ∂(u, v)/∂p (2x3), whitened
+    const double D = k1 + 2.0 * k2 * r2 + 3.0 * k3 * r4;
+    const double dxx = rad + 2.0 * xn * xn * D + 2.0 * p1 * yn + 6.0 * p2 * xn;
+    const double dxy = 2.0 * xn * yn * D + 2.0 * p1 * xn + 2.0 * p2 * yn;
+    const double dyy = rad + 2.0 * yn * yn * D + 6.0 * p1 * yn + 2.0 * p2 * xn;
+    const double su = fx * inv_sigma_ * iz, sv = fy * inv_sigma_ * iz;
+    // (x, y) wrt p: [1, 0, −x; 0, 1, −y] / p₂
+    const double Gp[6] = {su * dxx, su * dxy, -su * (dxx * xn + dxy * yn),  //
+                          sv * dxy, sv * dyy, -sv * (dxy * xn + dyy * yn)};
+    double JX[6];  // Gp R
+    for (int r = 0; r < 2; ++r)
+      for (int c = 0; c < 3; ++c) JX[3 * r + c] = Gp[3 * r] * R[c] + Gp[3 * r + 1] * R[3 + c] + Gp[3 * r + 2] * R[6 + c];
+    if (J[2])
+      for (int i = 0; i < 6; ++i) J[2][i] = JX[i];
+    if (J[0]) {
+      // ∂p/∂a = −[p]x J_l,  J_l = I + B [a]x + C2 [a]x^2
+      double Jl[9];
+      for (int i = 0; i < 9; ++i) Jl[i] = (i % 4 == 0 ? 1.0 : 0.0) + B * K[i] + C2 * K2[i];
+      const double mP[9] = {0, p[2], -p[1], -p[2], 0, p[0], p[1], -p[0], 0};  // −[p]x
+      double Pa[9];
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) Pa[3 * r + c] = mP[3 * r] * Jl[c] + mP[3 * r + 1] * Jl[3 + c] + mP[3 * r + 2] * Jl[6 + c];
+      for (int r = 0; r < 2; ++r) {
+        double* row = J[0] + 6 * r;
+        for (int c = 0; c < 3; ++c) {
+          row[c] = Gp[3 * r] * Pa[c] + Gp[3 * r + 1] * Pa[3 + c] + Gp[3 * r + 2] * Pa[6 + c];
+          row[3 + c] = -JX[3 * r + c];
+        }
+      }
+    }
+    return true;
+  }
+
+private:
+  double u_px_, v_px_, inv_sigma_;
+};
+
+inline ceres::CostFunction* ReprojectionError::CreateAnalytic(double u, double v, double sigma_px) {
+  return new ReprojectionErrorAnalytic(u, v, sigma_px);
+}
 
 /// @brief GNSS antenna position vs the camera: (C + R_cam_worldᵀ ℓ − G) / σ per axis.
 ///

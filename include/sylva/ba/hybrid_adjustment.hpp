@@ -133,6 +133,26 @@ struct HybridAdjustmentOptions {
   /// (held, no residuals): a near-degenerate two-ray triangulation from GNSS poses
   /// otherwise breaks the first solve. px.
   double gross_initial_px = 1000.0;
+  /// true: ReprojectionErrorAnalytic (hand-derived Jacobian, ~3x cheaper per
+  /// evaluation); false: the autodiff ReprojectionError (same residuals and Jacobians
+  /// to rounding, tests/ba/test_cost_functions.cpp).
+  bool analytic_jacobian = true;
+  /// ITERATIVE_SCHUR only: conjugate-gradient iterations per LM step (Ceres' default 500).
+  int max_linear_solver_iterations = 500;
+  /// ITERATIVE_SCHUR only: form the reduced camera matrix S explicitly (block-sparse,
+  /// like SPARSE_SCHUR but without factorising it) and run CG on it, instead of
+  /// applying S implicitly through the Jacobian in every CG step (Ceres'
+  /// use_explicit_schur_complement).
+  bool explicit_schur_complement = true;
+};
+
+/// Where one Ceres solve spent its time (Ceres' Solver::Summary), s wall.
+struct SolveTimes {
+  double preprocessor_seconds = 0.0;  ///< problem reduction, ordering, symbolic analysis
+  double residual_seconds = 0.0;      ///< residual-only evaluations
+  double jacobian_seconds = 0.0;      ///< residual + Jacobian evaluations
+  double linear_solver_seconds = 0.0; ///< Schur elimination + factorisation / CG + back substitution
+  int linear_solver_iterations = 0;   ///< Σ over LM steps (CG iterations for ITERATIVE_SCHUR, 1 per step otherwise)
 };
 
 /// Fit statistics of the block at one moment.
@@ -156,6 +176,7 @@ struct HybridIteration {
   double seconds = 0.0;               ///< association + solve
   double solve_seconds = 0.0;         ///< Ceres only
   double cpu_seconds = 0.0;           ///< process CPU time (std::clock, all threads) of `seconds`
+  SolveTimes solve_times;             ///< breakdown of solve_seconds
 };
 
 /// Result of HybridAdjustment::run.
@@ -170,6 +191,7 @@ struct HybridAdjustmentResult {
   double alignment_seconds = 0.0;
   double alignment_cpu_seconds = 0.0; ///< process CPU time (std::clock, all threads) of the initial alignment
   int alignment_iterations = 0;       ///< LM iterations of the initial alignment
+  SolveTimes alignment_times;         ///< breakdown of alignment_seconds
   std::size_t gross_tie_points = 0;   ///< tie points left out by gross_initial_px
   bool converged = false;             ///< settled by the last iteration
   std::string message;
@@ -220,6 +242,8 @@ public:
     if (b_.tie_points.empty()) fail("HybridAdjustment: the block has no tie points");
     if (o_.warm_solver_max_iterations < 0)
       fail("HybridAdjustment: warm_solver_max_iterations must be >= 0, got ", o_.warm_solver_max_iterations);
+    if (o_.max_linear_solver_iterations < 1)
+      fail("HybridAdjustment: max_linear_solver_iterations must be >= 1, got ", o_.max_linear_solver_iterations);
     if (o_.outer_iterations < 0) fail("HybridAdjustment: outer_iterations must be >= 0, got ", o_.outer_iterations);
     if (!(o_.sigma_cloud_m > 0.0)) fail("HybridAdjustment: sigma_cloud_m must be > 0, got ", o_.sigma_cloud_m);
     if (!(o_.gate_m > 0.0)) fail("HybridAdjustment: gate_m must be > 0, got ", o_.gate_m);
@@ -263,7 +287,7 @@ public:
     res.initial = stats();
     const auto t0 = clock::now();
     const std::clock_t c0 = std::clock();
-    if (o_.initial_alignment) res.alignment_iterations = solve(o_.initial_max_iterations);
+    if (o_.initial_alignment) res.alignment_iterations = solve(o_.initial_max_iterations, &res.alignment_times);
     res.alignment_seconds = std::chrono::duration<double>(clock::now() - t0).count();
     res.alignment_cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
     res.after_alignment = stats();
@@ -287,7 +311,7 @@ public:
       }
       const auto tsolve = clock::now();
       const int cap = k > 1 && o_.warm_solver_max_iterations > 0 ? o_.warm_solver_max_iterations : o_.solver_max_iterations;
-      it.solver_iterations = solve(cap);
+      it.solver_iterations = solve(cap, &it.solve_times);
       it.solve_seconds = std::chrono::duration<double>(clock::now() - tsolve).count();
       double sum = 0.0, mx = 0.0;
       for (std::size_t i = 0; i < poses_.size(); ++i) {
@@ -398,7 +422,9 @@ private:
       for (const auto& ob : b_.tie_points[t].observations) {
         const BlockPhoto& ph = b_.photos[static_cast<std::size_t>(ob.photo)];
         if (!oriented_[static_cast<std::size_t>(ob.photo)] || !active_[t]) continue;
-        problem_->AddResidualBlock(ReprojectionError::Create(ob.xy_px.x(), ob.xy_px.y(), o_.sigma_px), rl,
+        ceres::CostFunction* cf = o_.analytic_jacobian ? ReprojectionError::CreateAnalytic(ob.xy_px.x(), ob.xy_px.y(), o_.sigma_px)
+                                                       : ReprojectionError::Create(ob.xy_px.x(), ob.xy_px.y(), o_.sigma_px);
+        problem_->AddResidualBlock(cf, rl,
                                    poses_[static_cast<std::size_t>(ob.photo)].data(), intr_[static_cast<std::size_t>(ph.group)].data(),
                                    points_[t].data());
         ++nobs;
@@ -523,12 +549,16 @@ private:
     if (ll && !used_loss) delete ll;
   }
 
-  int solve(int max_iterations) {
+  int solve(int max_iterations, SolveTimes* times = nullptr) {
     nn_fresh_ = false;
     ceres::Solver::Options so;
     const bool big = static_cast<int>(poses_.size()) > o_.iterative_schur_above_photos;
     so.linear_solver_type = big ? ceres::ITERATIVE_SCHUR : ceres::SPARSE_SCHUR;
-    if (big) so.preconditioner_type = ceres::SCHUR_JACOBI;
+    if (big) {
+      so.preconditioner_type = ceres::SCHUR_JACOBI;
+      so.max_linear_solver_iterations = o_.max_linear_solver_iterations;
+      so.use_explicit_schur_complement = o_.explicit_schur_complement;
+    }
     so.max_num_iterations = max_iterations;
     so.function_tolerance = o_.function_tolerance;
     so.num_threads = o_.threads;
@@ -542,6 +572,14 @@ private:
     so.linear_solver_ordering.reset(ord);
     ceres::Solver::Summary s;
     ceres::Solve(so, problem_.get(), &s);
+    if (times) {
+      times->preprocessor_seconds = s.preprocessor_time_in_seconds;
+      times->residual_seconds = s.residual_evaluation_time_in_seconds;
+      times->jacobian_seconds = s.jacobian_evaluation_time_in_seconds;
+      times->linear_solver_seconds = s.linear_solver_time_in_seconds;
+      times->linear_solver_iterations = 0;
+      for (const auto& i : s.iterations) times->linear_solver_iterations += i.linear_solver_iterations;
+    }
     return static_cast<int>(s.iterations.size()) - 1;
   }
 
