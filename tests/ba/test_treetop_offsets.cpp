@@ -85,7 +85,9 @@ TEST_CASE("tree_top_offsets, hand-built stand: a known horizontal shift of the t
   MESSAGE("no shift: " << a.count() << " pairs of " << a.tie_tops << " / " << a.lidar_tops << " tops, mean " << a.mean_m << " m, max " << a.max_m);
   CHECK(a.count() == s.tops.size());
   CHECK(a.lidar_tops == s.tops.size());
-  CHECK(a.max_m < 0.15);
+  // the tie top is the highest tie point (within a cell of the grid maximum): within
+  // about one point spacing (0.3 m) of the apex; the LiDAR top within 0.15 m (below)
+  CHECK(a.max_m < 0.3);
   // the LiDAR tops are the apexes (parabolic refinement on a 0.5 m CHM)
   for (const auto& p : a.pairs) {
     double best = 1e9;
@@ -100,7 +102,7 @@ TEST_CASE("tree_top_offsets, hand-built stand: a known horizontal shift of the t
                              << b.mean_offset_xy_m.transpose() << "), dh " << b.mean_height_difference_m);
   CHECK(b.count() >= s.tops.size() - 2);  // tops near the area edge may leave it
   CHECK(b.mean_m == doctest::Approx(shift.head<2>().norm()).epsilon(0.08));
-  CHECK(b.max_m < shift.head<2>().norm() + 0.2);
+  CHECK(b.max_m < shift.head<2>().norm() + 0.3);
   CHECK(b.mean_offset_xy_m.x() == doctest::Approx(0.8).epsilon(0.1));
   CHECK(b.mean_offset_xy_m.y() == doctest::Approx(-0.5).epsilon(0.1));
   // the z shift (0.3 m) shows as the height difference; the terrain slope moved the
@@ -121,6 +123,81 @@ TEST_CASE("tree_top_offsets, hand-built stand: a known horizontal shift of the t
   o.match_radius_m = 2.5;
   o.max_height_difference_m = 0.5;  // every pair has dh = 0.27 +- 0.1 m: the gate (about the median) keeps all
   CHECK(ba::tree_top_offsets(sample(s, 0.3, shift, 3), chm, dtm, o).count() == b.count());
+}
+
+TEST_CASE("tree_top_offsets: a rigid shift of the tie cloud moves its tops with it; pairs on the border of the area are left out") {
+  const Stand s = make_stand();
+  const auto lidar = sample(s, 0.2, Eigen::Vector3d::Zero(), 1);
+  const raster::Grid dtm = ba::lowest_point_terrain(lidar, 5.0);
+  raster::DsmOptions so;
+  so.cell_m = 0.5;
+  const raster::Grid chm = raster::chm(raster::dsm(lidar, so), dtm);
+  ba::TreeTopOffsetOptions o;  // 1 m cells for a sparse tie cloud
+  o.area = Box2d(Eigen::Vector2d(2.0, 2.0), Eigen::Vector2d(58.0, 58.0));
+  const auto ties = sample(s, 1.0 / std::sqrt(6.0), Eigen::Vector3d::Zero(), 5);  // 6 points/m2
+  // jitter: how far a tie top moved other than by the shift, over shifts of up to 0.3 m
+  auto jitter = [&](const ba::TreeTopOffsetOptions& v, std::size_t& lost) {
+    const auto z0 = ba::tree_top_offsets(ties, chm, dtm, v);
+    double worst = 0.0;
+    lost = 0;
+    for (int i = -3; i <= 3; ++i)
+      for (int j = -3; j <= 3; ++j) {
+        const Eigen::Vector3d d(0.1 * i, 0.1 * j, 0.0);
+        std::vector<Eigen::Vector3d> w = ties;
+        for (auto& p : w) p += d;
+        const auto z = ba::tree_top_offsets(w, chm, dtm, v);
+        for (const auto& p0 : z0.pairs) {
+          bool found = false;
+          for (const auto& p : z.pairs)
+            if ((p.lidar_top - p0.lidar_top).norm() < 1e-9) {
+              found = true;
+              worst = std::max(worst, ((p.tie_top - p0.tie_top).head<2>() - d.head<2>()).norm());
+            }
+          lost += found ? 0 : 1;
+        }
+      }
+    return worst;
+  };
+  std::size_t lost_snap = 0, lost_grid = 0;
+  const double j_snap = jitter(o, lost_snap);
+  ba::TreeTopOffsetOptions g = o;
+  g.snap_to_points = false;
+  const double j_grid = jitter(g, lost_grid);
+  MESSAGE("rigid shifts <= 0.42 m of a 6 /m2 tie cloud: tops move by the shift +- " << j_snap << " m (snapped to the highest tie point), +- " << j_grid
+                                                                                     << " m (grid positions); pairs lost " << lost_snap << " / " << lost_grid);
+  CHECK(lost_snap == 0);
+  CHECK(j_snap < 1e-9);  // the top is a tie point: it moves exactly with the cloud
+  CHECK(j_grid > 0.1);  // the cell quantisation the snap removes (measured 0.33 m)
+
+  // the border: an area that cuts the crowns of the first column of trees (x = 5..7 m)
+  ba::TreeTopOffsetOptions e = o;
+  e.area = Box2d(Eigen::Vector2d(6.0, 2.0), Eigen::Vector2d(58.0, 58.0));
+  auto near_border = [&](const ba::TreeTopOffsets& r, const ba::TreeTopOffsetOptions& v) {
+    std::size_t n = 0;
+    for (const auto& p : r.pairs)
+      for (const Eigen::Vector3d& t : {p.tie_top, p.lidar_top}) {
+        const double m = 0.5 * raster::detail::window_diameter(v.tops, t.z());
+        const Box2d& a = *v.area;
+        if (t.x() - a.min.x() < m || a.max.x() - t.x() < m || t.y() - a.min.y() < m || a.max.y() - t.y() < m) {
+          ++n;
+          break;
+        }
+      }
+    return n;
+  };
+  const auto kept = [&] {
+    ba::TreeTopOffsetOptions k = e;
+    k.drop_edge_pairs = false;
+    return ba::tree_top_offsets(ties, chm, dtm, k);
+  }();
+  const auto dropped = ba::tree_top_offsets(ties, chm, dtm, e);
+  ba::TreeTopOffsetOptions k = e;
+  k.drop_edge_pairs = false;
+  MESSAGE("area cutting crowns: " << kept.count() << " pairs (" << near_border(kept, k) << " on the border, max offset " << kept.max_m << " m) -> "
+                                  << dropped.count() << " (max " << dropped.max_m << " m)");
+  CHECK(near_border(kept, k) > 0);
+  CHECK(near_border(dropped, e) == 0);
+  CHECK(dropped.count() == kept.count() - near_border(kept, k));
 }
 
 TEST_CASE("match_tree_tops: mutual nearest neighbours only; bad options and input are clear errors") {
@@ -170,6 +247,7 @@ namespace {
 /// The issue's acceptance on a simulated preset, with a tie density that resolves crowns.
 struct CriterionRun {
   ba::TreeTopOffsets before, after, floor;
+  ba::TreeTopOffsets grid_before, grid_after, grid_floor;  // the measure without the snap and the edge rule (session 3)
   double camera_before_m = 0, camera_after_m = 0;
   double reproj_px = 0, sigma_px = 0;
   std::size_t tie_points = 0, photos = 0;
@@ -249,6 +327,12 @@ CriterionRun run_criterion(const std::string& preset, double gnss_sigma_h_m, dou
   std::vector<Eigen::Vector3d> truth_ties;
   for (const auto& t : blk.tie_points) truth_ties.push_back(scene.origin_world_m() + t.position_map_m);
   out.floor = ba::tree_top_offsets(truth_ties, chm, dtm, to);
+  ba::TreeTopOffsetOptions grid = to;  // tops at their grid positions, pairs at the border kept
+  grid.snap_to_points = false;
+  grid.drop_edge_pairs = false;
+  out.grid_before = ba::tree_top_offsets(before_ties, chm, dtm, grid);
+  out.grid_after = ba::tree_top_offsets(world_ties(block), chm, dtm, grid);
+  out.grid_floor = ba::tree_top_offsets(truth_ties, chm, dtm, grid);
   if (std::getenv("SYLVA_TT_EXPLORE")) {
     // sensitivity of the measure to its settings (same adjusted clouds)
     const auto tb = world_ties(block);
@@ -292,22 +376,26 @@ CriterionRun run_criterion(const std::string& preset, double gnss_sigma_h_m, dou
   };
   MESSAGE("  floor (tie points at their true positions): pairs " << out.floor.count() << ", mean " << out.floor.mean_m << " m, max " << out.floor.max_m
                                                                 << " m; largest:" << largest(out.floor));
+  MESSAGE("  the grid measure (no snap, border pairs kept): pairs " << out.grid_before.count() << " -> " << out.grid_after.count() << ", mean "
+                                                                 << out.grid_before.mean_m << " -> " << out.grid_after.mean_m << ", max " << out.grid_before.max_m
+                                                                 << " -> " << out.grid_after.max_m << "; floor mean " << out.grid_floor.mean_m << ", max "
+                                                                 << out.grid_floor.max_m);
   MESSAGE("  largest offsets before:" << largest(out.before) << "; after:" << largest(out.after));
   MESSAGE("  cameras vs truth " << out.camera_before_m << " -> " << out.camera_after_m << " m; reprojection RMS " << out.reproj_px << " px (sigma "
                                 << pixel_sigma_px << "); settled at iteration " << rh.settled_iteration);
   return out;
 }
 
-void check_criterion(const CriterionRun& r, double max_reduction) {
+void check_criterion(const CriterionRun& r) {
   REQUIRE(r.before.count() >= 20);
   REQUIRE(r.after.count() >= 20);
   // the issue's acceptance: mean falls by >= 50 %, max by >= 40 % (see the test cases)
   CHECK(r.after.mean_m <= 0.5 * r.before.mean_m);
-  CHECK(r.after.max_m <= (1.0 - max_reduction) * r.before.max_m);
+  CHECK(r.after.max_m <= 0.6 * r.before.max_m);
   // the adjusted tie canopy is as good as the tie points at their true positions
   // (the floor of the measure: tree-top detection on a 6 /m2 cloud, 1 m cells)
   CHECK(r.after.mean_m <= r.floor.mean_m + 0.1);
-  CHECK(r.after.max_m <= r.floor.max_m + 0.5);
+  CHECK(r.after.max_m <= r.floor.max_m + 0.2);
   CHECK(r.camera_after_m < r.camera_before_m);
   CHECK(std::abs(r.reproj_px / r.sigma_px - 1.0) < 0.10);
 }
@@ -315,15 +403,21 @@ void check_criterion(const CriterionRun& r, double max_reduction) {
 }  // namespace
 
 TEST_CASE("tree-top criterion (issue 9), leaf-on preset: GNSS sigma 2 m, tie sigma 0.8 px, 6 tie points/m2 on 30 x 30 m") {
-  // measured: mean 0.938 -> 0.195 m (-79 %), max 1.459 -> 0.923 m (-37 %; floor 0.47 m).
-  // The max is ONE pair (an 8-9 m tree beside taller crowns, 0.92 m; the next largest
-  // is 0.35 m): the issue's 40 % is NOT met here; asserted at 30 % (weakened, see
-  // tests/bench/bench_bal_results.md and the ba-criteria report). At 2 /m2 on 50 x 50 m
-  // this preset met it (2.07 -> 1.19 m, -42 %) and leaf-off did not.
-  check_criterion(run_criterion("leaf-on", 2.0, 0.8, 6.0, 0.0009), 0.30);
+  // measured: pairs 23 -> 25, mean 0.987 -> 0.200 m (-80 %), max 1.432 -> 0.430 m (-70 %);
+  // floor (true tie points) mean 0.182, max 0.489 m; cameras vs truth 3.35 -> 1.48 m;
+  // reprojection RMS 0.769 px (sigma 0.8). The grid measure of session 3 (tops at grid
+  // positions, border pairs kept) gave max 1.459 -> 0.923 m (-37 %): one 10.9 m tree
+  // (crown radius 1.3 m) whose adjusted tie points sit 0.17 m from their true
+  // positions, but whose grid top jumped 0.5 m because a rigid shift of a few cm moves
+  // the maximum to another 1 m cell (see "tree_top_offsets: a rigid shift of the tie
+  // cloud moves its tops with it").
+  check_criterion(run_criterion("leaf-on", 2.0, 0.8, 6.0, 0.0009));
 }
 
 TEST_CASE("tree-top criterion (issue 9), leaf-off preset: GNSS sigma 4 m, tie sigma 0.5 px, 6 tie points/m2 on 30 x 30 m") {
-  // measured: mean 0.889 -> 0.239 m (-73 %), max 1.488 -> 0.818 m (-45 %; floor 0.96 m)
-  check_criterion(run_criterion("leaf-off", 4.0, 0.5, 6.0, 0.0009), 0.40);
+  // measured: pairs 26 -> 25, mean 0.889 -> 0.232 m (-74 %), max 1.343 -> 0.464 m (-65 %);
+  // floor mean 0.205, max 0.489 m; cameras vs truth 3.36 -> 1.57 m; reprojection RMS
+  // 0.480 px (sigma 0.5). The grid measure gave max 1.488 -> 0.818 m (-45 %; floor 0.955 m:
+  // a crown cut by the south border, ULS top 0.25 m from the CHM edge, apex outside).
+  check_criterion(run_criterion("leaf-off", 4.0, 0.5, 6.0, 0.0009));
 }

@@ -14,7 +14,16 @@
 ///     rounds, a cell needs ≥ 3 valid neighbours), so sparse tie clouds still give a
 ///     closed surface;
 ///  2. tree tops on both CHMs with raster::tree_tops (local maxima, Popescu & Wynne
-///     2004) and the same TreeTopOptions (window and smoothing in metres);
+///     2004) and the same TreeTopOptions (window and smoothing in metres); a top of
+///     the tie-point canopy is then moved to the highest tie point within one cell
+///     (`cell_m`) of the grid maximum (`snap_to_points`): the tree top of a point
+///     canopy is one of its points. The grid only finds the crowns; its cell centres
+///     (parabolically refined on the smoothed grid) quantise a top by up to half a
+///     cell, so a rigid shift of the cloud by a few centimetres could move a top by
+///     0.5–0.7 m (a point crosses a cell border and another cell becomes the
+///     maximum). With the snap a top moves with the cloud (see the test case
+///     "tree-top criterion ... leaf-on": shifts of the true tie points by up to
+///     0.42 m moved the tops by the shift ± 0.73 m on the grid, ± 0 with the snap);
 ///  3. matching: mutual nearest neighbours in the horizontal plane within
 ///     `match_radius_m`: a pair (a, b) is kept when b is a's nearest LiDAR top and a
 ///     is b's nearest tie-point top — unmatched tops (missed or split crowns) are
@@ -23,7 +32,13 @@
 ///     than that are dropped (the image-matching canopy is biased low as a whole, so
 ///     the gate is about the median; it removes a crown matched to a lower
 ///     neighbour or to the understorey seen through a leafless crown);
-///  4. per pair the horizontal offset ‖a_xy − b_xy‖; mean, max, median over pairs.
+///  4. pairs with a top closer to the border of the evaluated area than the top's
+///     detection window (half of raster::detail::window_diameter at its height) are
+///     left out (`drop_edge_pairs`): there the local-maximum test saw only part of
+///     the window, and a crown cut by the border has its "top" in the outermost
+///     cells (on the simulated leaf-off block the largest offset, 1.07 m, was such a
+///     pair: the ULS top 0.25 m from the CHM edge, the true apex 1.03 m outside it);
+///  5. per pair the horizontal offset ‖a_xy − b_xy‖; mean, max, median over pairs.
 ///
 /// The terrain may come from any DTM (raster::dtm of classified ground, or, without
 /// CGAL, lowest_point_terrain() below); the same DTM normalises both surfaces, so
@@ -66,6 +81,13 @@ struct TreeTopOffsetOptions {
     t.smoothing_sigma_m = 0.5;
     return t;
   }();
+  /// Move each top of the tie-point canopy to the highest tie point (height above
+  /// the DTM at the point) within `cell_m` of the grid maximum (file comment, step 2).
+  /// false: the position on the grid (cell centre + parabolic refinement).
+  bool snap_to_points = true;
+  /// Leave out pairs with a top within its detection-window radius of the border of
+  /// the evaluated area (file comment, step 4). false: keep them.
+  bool drop_edge_pairs = true;
   /// Mutual nearest tops farther apart than this are not a pair, m (> 0): above the
   /// expected block offset, below the tree spacing (2–3 m in boreal stands).
   double match_radius_m = 2.5;
@@ -127,6 +149,41 @@ inline void fill_holes(raster::Grid& g, int passes) {
 
 inline bool inside(const Box2d& b, double x, double y) {
   return x >= b.min.x() && x <= b.max.x() && y >= b.min.y() && y <= b.max.y();
+}
+
+/// Moves each top to the highest point of `points` (height above `dtm` at the point)
+/// within `radius_m` of its position; a top without such a point stays. Tops are
+/// re-sorted by decreasing height. O(points · tops per cell + tops · (radius/cell)²).
+template <class Range>
+void snap_tops_to_points(std::vector<raster::TreeTop>& tops, const Range& points, const raster::Grid& dtm, double radius_m) {
+  if (tops.empty() || !(radius_m > 0.0)) return;
+  const double cell = radius_m;  // lookup buckets of the radius: a point is in its bucket's 3 x 3 neighbourhood
+  auto key = [&](long bx, long by) { return (static_cast<std::int64_t>(bx) << 32) ^ (static_cast<std::int64_t>(by) & 0xffffffffLL); };
+  std::unordered_map<std::int64_t, std::vector<std::uint32_t>> near;  // bucket -> tops whose disc may reach it
+  for (std::size_t t = 0; t < tops.size(); ++t) {
+    const long bx = static_cast<long>(std::floor(tops[t].position.x() / cell)), by = static_cast<long>(std::floor(tops[t].position.y() / cell));
+    for (long dy = -1; dy <= 1; ++dy)
+      for (long dx = -1; dx <= 1; ++dx) near[key(bx + dx, by + dy)].push_back(static_cast<std::uint32_t>(t));
+  }
+  std::vector<double> best(tops.size(), -std::numeric_limits<double>::infinity());
+  std::vector<Eigen::Vector2d> at(tops.size());
+  const std::size_t n = point_count(points);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d p = raster::detail::world_point(points, i);
+    const auto it = near.find(key(static_cast<long>(std::floor(p.x() / cell)), static_cast<long>(std::floor(p.y() / cell))));
+    if (it == near.end()) continue;
+    const double g = dtm.sample(p.x(), p.y());
+    if (g == dtm.nodata()) continue;
+    const double h = p.z() - g;
+    for (std::uint32_t t : it->second)
+      if (h > best[t] && (p.head<2>() - tops[t].position.head<2>()).squaredNorm() <= radius_m * radius_m) best[t] = h, at[t] = p.head<2>();
+  }
+  for (std::size_t t = 0; t < tops.size(); ++t)
+    if (std::isfinite(best[t])) {
+      tops[t].position = Eigen::Vector3d(at[t].x(), at[t].y(), std::max(0.0, best[t]));
+      tops[t].height_m = std::max(0.0, best[t]);
+    }
+  std::stable_sort(tops.begin(), tops.end(), [](const raster::TreeTop& a, const raster::TreeTop& b) { return a.height_m > b.height_m; });
 }
 
 }  // namespace detail
@@ -306,9 +363,20 @@ TreeTopOffsets tree_top_offsets(const Range& tie_points, const raster::Grid& lid
             v.end());
     return v;
   };
-  const auto a = in_area(raster::tree_tops(tie_chm, options.tops));
+  std::vector<raster::TreeTop> tie_tops = raster::tree_tops(tie_chm, options.tops);
+  if (options.snap_to_points) detail::snap_tops_to_points(tie_tops, tie_points, dtm, options.cell_m);
+  const auto a = in_area(std::move(tie_tops));
   const auto b = in_area(raster::tree_tops(lidar_chm, options.tops));
-  TreeTopOffsets r = summarise_tree_top_pairs(match_tree_tops(a, b, options.match_radius_m, options.max_height_difference_m));
+  std::vector<TreeTopPair> pairs = match_tree_tops(a, b, options.match_radius_m, options.max_height_difference_m);
+  if (options.drop_edge_pairs) {
+    auto clear = [&](const Eigen::Vector3d& t) {  // x, y, height
+      const double m = 0.5 * raster::detail::window_diameter(options.tops, t.z());
+      return t.x() - area.min.x() >= m && area.max.x() - t.x() >= m && t.y() - area.min.y() >= m && area.max.y() - t.y() >= m;
+    };
+    pairs.erase(std::remove_if(pairs.begin(), pairs.end(), [&](const TreeTopPair& p) { return !clear(p.tie_top) || !clear(p.lidar_top); }),
+                pairs.end());
+  }
+  TreeTopOffsets r = summarise_tree_top_pairs(std::move(pairs));
   r.tie_tops = a.size();
   r.lidar_tops = b.size();
   return r;
