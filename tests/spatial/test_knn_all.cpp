@@ -5,7 +5,9 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <random>
+#include <string>
 #include <vector>
 
 using namespace sylva;
@@ -222,4 +224,191 @@ TEST_CASE("coarse_morton_order is a permutation grouping points by cell, input o
   auto sorted = perm;
   std::sort(sorted.begin(), sorted.end());
   for (std::uint32_t i = 0; i < sorted.size(); ++i) REQUIRE(sorted[i] == i);
+}
+
+// ------------------------------------------------------------------ grid self-kNN
+// knn_all answers self queries with a uniform grid (spatial/detail/grid_knn.hpp) and
+// the tree for what the grid cannot certify. Oracle: brute force under the tree's own
+// metric, on its packed float coordinates ((dx² + dy²) + dz² in float), ties by index.
+namespace {
+
+struct PackedBrute {
+  std::vector<std::uint32_t> idx;  // rows × k, range indices
+  std::vector<float> d2;
+  std::size_t k = 0;
+};
+
+template <class Tree>
+PackedBrute packed_brute(const Tree& tree, std::size_t k, bool exclude_self) {
+  const std::size_t n = tree.size();
+  const float* xyz = tree.packed();
+  const auto& order = tree.order();
+  PackedBrute r;
+  r.k = k;
+  r.idx.resize(n * k);
+  r.d2.resize(n * k);
+  std::vector<std::pair<float, std::uint32_t>> all(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    std::size_t m = 0;
+    for (std::size_t p = 0; p < n; ++p) {
+      if (exclude_self && p == j) continue;
+      const float dx = xyz[3 * j] - xyz[3 * p], dy = xyz[3 * j + 1] - xyz[3 * p + 1], dz = xyz[3 * j + 2] - xyz[3 * p + 2];
+      all[m++] = {dx * dx + dy * dy + dz * dz, order[p]};
+    }
+    std::partial_sort(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(k), all.begin() + static_cast<std::ptrdiff_t>(m));
+    for (std::size_t i = 0; i < k; ++i) {
+      r.idx[order[j] * k + i] = all[i].second;
+      r.d2[order[j] * k + i] = all[i].first;
+    }
+  }
+  return r;
+}
+
+// Clouds where a uniform grid goes wrong if it is not careful.
+Pts thin_plane(std::size_t n, unsigned seed) {  // z = 7 exactly: one layer of cells
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 30.0);
+  Pts p(n);
+  for (auto& v : p) v = {u(rng), u(rng), 7.0};
+  return p;
+}
+Pts random_line(std::size_t n, unsigned seed) {  // a 3D line, random spacing
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 40.0);
+  Pts p(n);
+  for (auto& v : p) {
+    const double t = u(rng);
+    v = {1.0 + t, 2.0 - 0.5 * t, 0.25 * t};
+  }
+  return p;
+}
+Pts many_copies(std::size_t n, unsigned seed) {  // every site 6 times: ties everywhere
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 10.0);
+  Pts p;
+  while (p.size() < n) {
+    const Eigen::Vector3d s(u(rng), u(rng), 0.3 * u(rng));
+    for (int c = 0; c < 6 && p.size() < n; ++c) p.push_back(s);
+  }
+  std::shuffle(p.begin(), p.end(), rng);
+  return p;
+}
+Pts far_outliers(std::size_t n, unsigned seed) {  // a dense stand and 3 points 100 km away
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 5.0);
+  Pts p(n);
+  for (auto& v : p) v = {u(rng), u(rng), u(rng)};
+  p[n / 3] = {1e5, 2e5, 50.0};
+  p[n / 2] = {1e5 + 1.0, 2e5, 50.0};
+  p[n - 1] = {-3e5, 10.0, -40.0};
+  return p;
+}
+Pts stems_and_ground(std::size_t n, unsigned seed) {  // thin vertical needles over a plane
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Pts p(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i % 2 == 0) {
+      p[i] = {20.0 * u(rng), 20.0 * u(rng), 0.01 * u(rng)};
+    } else {
+      const double a = 6.283185307179586 * u(rng), s = static_cast<double>(i % 7);
+      p[i] = {2.0 + 2.5 * s + 0.02 * std::cos(a), 3.0 + 2.0 * s + 0.02 * std::sin(a), 15.0 * u(rng)};
+    }
+  }
+  return p;
+}
+
+void check_against_brute(const Pts& pts, std::size_t k, bool exclude_self) {
+  spatial::KdTree<Pts> tree(pts);
+  spatial::KnnAllOptions opt;
+  opt.exclude_self = exclude_self;
+  const auto s = spatial::knn_all(exec::seq{}, tree, k, opt);
+  const auto p = spatial::knn_all(exec::par{3}, tree, k, opt);
+  REQUIRE(s.k == k);
+  CHECK(p.indices == s.indices);
+  CHECK(p.sq_dists == s.sq_dists);
+  const PackedBrute bf = packed_brute(tree, k, exclude_self);
+  std::size_t wrong = 0;
+  for (std::size_t i = 0; i < s.indices.size(); ++i) wrong += s.indices[i] != bf.idx[i] || s.sq_dists[i] != bf.d2[i];
+  CHECK(wrong == 0);
+}
+
+}  // namespace
+
+TEST_CASE("knn_all (grid path) equals the packed-metric brute force on planes, lines, copies, outliers, needles") {
+  struct Cloud {
+    std::string name;
+    Pts pts;
+  };
+  const Cloud clouds[] = {{"thin plane", thin_plane(3000, 40)},        {"line", random_line(2500, 41)},
+                          {"copies", many_copies(3000, 42)},           {"far outliers", far_outliers(3000, 43)},
+                          {"stems and ground", stems_and_ground(3000, 44)}, {"uniform", oracle::uniform(3000, 45)},
+                          {"clustered", oracle::clustered(3000, 46)},  {"tiny", oracle::uniform(70, 47)}};
+  for (const auto& c : clouds) {
+    for (std::size_t k : {1u, 8u, 20u}) {
+      for (bool ex : {false, true}) {
+        CAPTURE(c.name);
+        CAPTURE(k);
+        CAPTURE(ex);
+        check_against_brute(c.pts, k, ex);
+      }
+    }
+  }
+}
+
+TEST_CASE("GridKnn certifies most queries itself, leaves far outliers to the tree, and is exact where it answers") {
+  struct Cloud {
+    std::string name;
+    Pts pts;
+    bool clipped;  // far outliers: the grid's box is clipped, they stay outside
+  };
+  const Cloud clouds[] = {{"thin plane", thin_plane(4000, 50), false},
+                          {"far outliers", far_outliers(4000, 51), true},
+                          {"stems and ground", stems_and_ground(4000, 52), false},
+                          {"copies", many_copies(4000, 53), false}};
+  const std::size_t k = 10;
+  for (const auto& c : clouds) {
+    CAPTURE(c.name);
+    spatial::KdTree<Pts> tree(c.pts);
+    const spatial::detail::GridKnn<float> grid(tree.packed(), tree.order().data(), tree.size(), k);
+    REQUIRE(grid.usable());
+    if (c.clipped) {
+      // the box is clipped to the 0.1-99.9 % quantiles widened by 10 %: only the
+      // three far outliers stay outside
+      CHECK(grid.slots() == c.pts.size() - 3);
+      for (std::size_t i : {c.pts.size() / 3, c.pts.size() / 2, c.pts.size() - 1}) {
+        std::size_t j = 0;
+        while (tree.order()[j] != i) ++j;
+        CHECK(grid.slot_of(j) == spatial::detail::GridKnn<float>::no_slot);
+      }
+    } else {
+      CHECK(grid.slots() == c.pts.size());
+    }
+    const PackedBrute bf = packed_brute(tree, k, false);
+    std::vector<std::uint32_t> idx(grid.slots() * k);
+    std::vector<float> d2(grid.slots() * k);
+    std::size_t fallbacks = 0;
+    grid.knn_range(0, grid.slots(), k, false, idx.data(), d2.data(), [&](std::size_t t, std::uint32_t* ri, float* rd) {
+      ++fallbacks;
+      const std::uint32_t j = grid.point_of(t);
+      tree.knn_packed(tree.packed() + 3 * std::size_t{j}, k, ri, rd);
+    });
+    MESSAGE(c.name, ": ", fallbacks, " of ", grid.slots(), " queries to the fallback");
+    CHECK(fallbacks < grid.slots() / 4);  // the grid answers most queries itself
+    std::size_t wrong = 0, ring_ok = 0, ring_wrong = 0;
+    std::vector<std::uint32_t> ri(k);
+    std::vector<float> rd(k);
+    for (std::size_t t = 0; t < grid.slots(); ++t) {
+      const std::size_t row = tree.order()[grid.point_of(t)];
+      for (std::size_t i = 0; i < k; ++i)
+        wrong += idx[t * k + i] != bf.idx[row * k + i] || d2[t * k + i] != bf.d2[row * k + i];
+      if (grid.knn_slot(t, k, false, ri.data(), rd.data())) {  // the ring search, where it certifies
+        ++ring_ok;
+        for (std::size_t i = 0; i < k; ++i) ring_wrong += ri[i] != bf.idx[row * k + i] || rd[i] != bf.d2[row * k + i];
+      }
+    }
+    CHECK(wrong == 0);
+    CHECK(ring_wrong == 0);
+    CHECK(ring_ok > grid.slots() / 2);
+  }
 }

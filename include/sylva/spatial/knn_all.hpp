@@ -13,6 +13,7 @@
 #include "sylva/core/exec.hpp"
 #include "sylva/core/point_traits.hpp"
 #include "sylva/core/progress.hpp"
+#include "sylva/spatial/detail/grid_knn.hpp"
 #include "sylva/spatial/detail/morton.hpp"
 #include "sylva/spatial/kd_tree.hpp"
 
@@ -98,6 +99,63 @@ KnnResult<Scalar> knn_rows(const Policy& policy, const KdTree<Range, Scalar>& tr
   return out;
 }
 
+/// Self queries through a uniform grid over the tree's packed points (GridKnn):
+/// queries in cell order; those the grid cannot certify, and the points outside its
+/// box, go to the tree. Same rows as knn_rows (both are exact, same metric and ties).
+template <class Policy, class Range, class Scalar>
+KnnResult<Scalar> knn_rows_grid(const Policy& policy, const KdTree<Range, Scalar>& tree, const GridKnn<Scalar>& grid,
+                                std::size_t k, const KnnAllOptions& options) {
+  const std::size_t n = tree.size();
+  KnnResult<Scalar> out;
+  out.rows = n;
+  out.k = k;
+  out.indices.resize(n * k);
+  if (options.distances) out.sq_dists.resize(n * k);
+  if (n == 0 || k == 0) return out;
+  // visit[t]: packed index of the t-th query: grid slots first, then the outside points
+  std::vector<std::uint32_t> visit(n);
+  for (std::size_t s = 0; s < grid.slots(); ++s) visit[s] = grid.point_of(s);
+  std::size_t t = grid.slots();
+  for (std::size_t j = 0; j < n; ++j)
+    if (grid.slot_of(j) == GridKnn<Scalar>::no_slot) visit[t++] = static_cast<std::uint32_t>(j);
+  const std::uint32_t* order = tree.order().data();
+  const Scalar* xyz = tree.packed();
+  const bool skip = options.exclude_self;
+  Progress progress(options.progress, n);
+  exec::parallel_for(
+      policy, n,
+      [&](std::size_t b, std::size_t e) {
+        const std::size_t chunk = std::max<std::size_t>(1, std::min(knn_grain, (std::size_t{1} << 18) / k));
+        std::vector<std::uint32_t> bidx(chunk * k);
+        std::vector<Scalar> bd2(chunk * k);
+        for (std::size_t b0 = b; b0 < e; b0 += chunk) {
+          const std::size_t e0 = std::min(e, b0 + chunk);
+          // grid slots [b0, min(e0, slots)) cell by cell, the rest by the tree
+          const std::size_t g1 = std::min(e0, grid.slots());
+          auto tree_answer = [&](std::size_t t, std::uint32_t* ri, Scalar* rd) {
+            const std::uint32_t j = visit[t];
+            const std::size_t got = tree.knn_packed(xyz + 3 * std::size_t{j}, k, ri, rd, skip ? j : no_index);
+            SYLVA_ASSERT(got == k);
+          };
+          if (b0 < g1)
+            grid.knn_range(b0, g1, k, skip, bidx.data(), bd2.data(), [&](std::size_t t, std::uint32_t* ri, Scalar* rd) {
+              if (!grid.knn_slot(t, k, skip, ri, rd)) tree_answer(t, ri, rd);
+            });
+          for (std::size_t t = std::max(b0, g1); t < e0; ++t)
+            tree_answer(t, bidx.data() + (t - b0) * k, bd2.data() + (t - b0) * k);
+          for (std::size_t t = b0; t < e0; ++t) {
+            const std::size_t row = order[visit[t]];
+            std::copy_n(bidx.data() + (t - b0) * k, k, out.indices.data() + row * k);
+            if (options.distances) std::copy_n(bd2.data() + (t - b0) * k, k, out.sq_dists.data() + row * k);
+          }
+          progress.step(e0 - b0);
+        }
+      },
+      knn_grain);
+  progress.finish();
+  return out;
+}
+
 }  // namespace detail
 
 /// @brief The k nearest neighbours of every point of the tree's own range.
@@ -114,6 +172,13 @@ KnnResult<Scalar> knn_all(const Policy& policy, const KdTree<Range, Scalar>& tre
                           const KnnAllOptions& options = {}) {
   const std::size_t n = tree.size();
   const std::size_t avail = options.exclude_self && n > 0 ? n - 1 : n;
+  const std::size_t kk = std::min(k, avail);
+  if (kk > 0 && kk <= 128 && n >= 64) {
+    // A uniform grid answers most self queries faster than the tree (no descent,
+    // contiguous cells); the tree takes the rest.
+    const detail::GridKnn<Scalar> grid(tree.packed(), tree.order().data(), n, kk);
+    if (grid.usable()) return detail::knn_rows_grid(policy, tree, grid, kk, options);
+  }
   // Visit the points in the tree's leaf order (packed index j), write row order()[j].
   return detail::knn_rows(policy, tree, tree.packed(), nullptr, tree.order().data(), n, std::min(k, avail), true,
                           options);

@@ -1,0 +1,524 @@
+#pragma once
+/// @file grid_knn.hpp
+/// @brief Internals of knn_all and features::compute_features: exact k nearest
+///        neighbours of the points of a cloud among themselves (the query set is the
+///        data set) with a uniform grid of cells.
+///
+/// The points are counting-sorted into the cells of a dense grid (cell edge h chosen
+/// from the measured occupancy so that a non-empty cell holds about `target` points),
+/// cells in (y, x, z) order with z fastest, coordinates stored as contiguous x, y, z
+/// arrays in that order. A query scans its own cell, then rings of cells at Chebyshev
+/// distance 1, 2, ... around it; a cell is skipped when the lower bound of its
+/// distance to the query exceeds the current k-th distance, and the search stops when
+/// the next ring's lower bound does. Distances are (dx² + dy²) + dz² in Scalar from the
+/// same packed coordinates and the list keeps the k smallest by (squared distance, id)
+/// — exactly KdTree's metric and tie rule, so the answer equals the tree's (and the
+/// brute force's). All bounds are made conservative by a relative margin far above
+/// the rounding of the float distances, so no point that could enter the list is
+/// skipped.
+///
+/// A query the grid cannot certify cheaply (more than `max_ring` rings needed, or a
+/// point outside the grid's box, which is clipped to the 0.1–99.9 % quantiles when a
+/// far outlier would make the dense grid too large) returns false; the caller then
+/// asks the k-d tree, which gives the same exact answer.
+///
+/// Reference: Bentley, Stanat & Williams (1977) "The complexity of finding fixed-radius
+/// near neighbors", Inf. Process. Lett. 6(6) (cell method); Cleary (1979) "Analysis of
+/// an algorithm for finding nearest neighbors in Euclidean space", ACM TOMS 5(2).
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
+#include <limits>
+#include <vector>
+
+namespace sylva {
+namespace spatial {
+namespace detail {
+
+template <class Scalar>
+class GridKnn {
+  static_assert(std::is_same<Scalar, float>::value, "GridKnn: float coordinates only");
+
+public:
+  /// @param xyz packed points x0,y0,z0,... (n of them)
+  /// @param ids id of point j (tie rule and output), or nullptr for ids = j
+  /// @param k the k the grid is tuned for (cells of about max(4, k/2) points)
+  GridKnn(const Scalar* xyz, const std::uint32_t* ids, std::size_t n, std::size_t k, double occupancy = 0) : n_(n) {
+    if (n < 64) return;  // not worth it: the tree answers
+    double lo[3], hi[3];
+    for (int d = 0; d < 3; ++d) lo[d] = hi[d] = static_cast<double>(xyz[d]);
+    for (std::size_t i = 1; i < n; ++i)
+      for (int d = 0; d < 3; ++d) {
+        const double v = static_cast<double>(xyz[3 * i + d]);
+        lo[d] = v < lo[d] ? v : lo[d];
+        hi[d] = v > hi[d] ? v : hi[d];
+      }
+    for (int d = 0; d < 3; ++d) hi_[d] = hi[d];
+    const double target = occupancy > 0 ? occupancy : std::max(4.0, 0.5 * static_cast<double>(k));
+    const double cap = 2.0 * static_cast<double>(n) + 4096.0;  // most cells of the dense grid
+    std::vector<std::uint32_t> cell(n);
+    auto cells_for = [&](double h) {
+      double c = 1;
+      for (int d = 0; d < 3; ++d) c *= std::floor((hi[d] - lo[d]) / h) + 1.0;
+      return c;
+    };
+    double ext = 0;
+    for (int d = 0; d < 3; ++d) ext = std::max(ext, hi[d] - lo[d]);
+    if (!(ext > 0)) return;  // all points coincide
+    // Start from the 3D-uniform guess, then correct by the measured occupancy of the
+    // non-empty cells (surfaces and lines fill fewer cells than volumes).
+    double vol = 1;
+    for (int d = 0; d < 3; ++d) vol *= std::max(hi[d] - lo[d], 1e-3 * ext);
+    double h = std::cbrt(vol * target / static_cast<double>(n));
+    bool clipped = false;
+    for (int iter = 0; iter < 4; ++iter) {
+      if (cells_for(h) > cap && !clipped) {
+        clip_quantiles(xyz, n, lo, hi);
+        clipped = true;
+        ext = 0;
+        for (int d = 0; d < 3; ++d) ext = std::max(ext, hi[d] - lo[d]);
+        if (!(ext > 0)) return;
+      }
+      while (cells_for(h) > cap) h *= 1.25;
+      setup(lo, h);
+      const double occ = static_cast<double>(n) / static_cast<double>(std::max<std::size_t>(1, count_nonempty(xyz, cell)));
+      if (occ > 0.6 * target && occ < 1.6 * target) break;
+      h *= std::sqrt(target / occ);  // occupancy ~ h^2 on surfaces
+    }
+    while (cells_for(h) > cap) h *= 1.25;
+    setup(lo, h);
+    // counting sort into cells; points outside (clipped box) are left out
+    const std::size_t cells = static_cast<std::size_t>(dim_[0]) * dim_[1] * dim_[2];
+    start_.assign(cells + 1, 0);
+    std::size_t inside = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      cell[i] = cell_of(xyz + 3 * i);
+      if (cell[i] != outside) {
+        ++start_[cell[i] + 1];
+        ++inside;
+      }
+    }
+    outside_ = n - inside;
+    if (static_cast<double>(outside_) > 0.02 * static_cast<double>(n)) return;  // unusable
+    for (std::size_t c = 1; c <= cells; ++c) start_[c] += start_[c - 1];
+    x_.resize(inside);
+    y_.resize(inside);
+    z_.resize(inside);
+    id_.resize(inside);
+    pt_.resize(inside);
+    slot_.assign(n, no_slot);
+    std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (cell[i] == outside) continue;
+      const std::uint32_t s = fill[cell[i]]++;
+      x_[s] = xyz[3 * i];
+      y_[s] = xyz[3 * i + 1];
+      z_[s] = xyz[3 * i + 2];
+      id_[s] = ids ? ids[i] : static_cast<std::uint32_t>(i);
+      pt_[s] = static_cast<std::uint32_t>(i);
+      slot_[i] = s;
+    }
+    usable_ = true;
+  }
+
+  bool usable() const { return usable_; }
+#ifdef SYLVA_GRID_STATS
+  mutable std::size_t stat_scanned = 0, stat_cells = 0, stat_surv = 0, stat_fb = 0, stat_hist[8] = {};
+  double cell_size() const { return h_; }
+#endif
+  /// Number of points in cells (slots), the rest are outside the grid.
+  std::size_t slots() const { return x_.size(); }
+  /// Packed index of the point in slot s.
+  std::uint32_t point_of(std::size_t s) const { return pt_[s]; }
+  /// Slot of packed point j, or no_slot when it lies outside the grid.
+  std::uint32_t slot_of(std::size_t j) const { return slot_[j]; }
+  static constexpr std::uint32_t no_slot = std::numeric_limits<std::uint32_t>::max();
+
+  /// @brief The k nearest (by squared distance, then id) of the point in slot s, into
+  ///        idx (ids) and d2, nearest first; `skip_self` leaves slot s itself out.
+  /// @return false when the grid cannot certify the answer (the caller must ask the tree)
+  bool knn_slot(std::size_t s, std::size_t k, bool skip_self, std::uint32_t* idx, Scalar* d2,
+                Scalar guess = std::numeric_limits<Scalar>::infinity()) const {
+    if (k == 0) return true;
+    const Scalar q[3] = {x_[s], y_[s], z_[s]};
+    double f[3];  // position in cell units
+    int c[3];
+    for (int d = 0; d < 3; ++d) {
+      f[d] = (static_cast<double>(q[d]) - lo_[d]) * inv_h_;
+      c[d] = std::min(dim_[d] - 1, std::max(0, static_cast<int>(f[d])));
+    }
+    const std::uint32_t self = skip_self ? static_cast<std::uint32_t>(s) : no_slot;
+    std::vector<std::uint64_t>& buf = keys_buffer(1);
+    constexpr Scalar inf = std::numeric_limits<Scalar>::infinity();
+    // Collects every point with squared distance <= thr. With at least k of them, the
+    // k nearest are among them (exact for any thr); thr shrinks to the k-th distance
+    // whenever the buffer grows past `cap`. A guess that proves too small (fewer than
+    // k points within it) is retried without one.
+    Scalar thr = guess >= Scalar(0) ? guess : inf;
+    std::size_t count = 0;
+    auto trim = [&]() {
+      std::nth_element(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(k - 1), buf.begin() + static_cast<std::ptrdiff_t>(count));
+      count = k;
+      thr = from_bits(static_cast<std::uint32_t>(buf[k - 1] >> 32));
+    };
+    auto gap = [&](int d, int o) {
+      double g = o > 0 ? (c[d] + o - f[d]) : o < 0 ? (f[d] - (c[d] + o + 1)) : 0.0;
+      g = g * h_ - slack_;
+      return g > 0 ? g * g : 0.0;
+    };
+    auto scan = [&](std::size_t a, std::size_t b) {
+#ifdef SYLVA_GRID_STATS
+      stat_scanned += b - a;
+      ++stat_cells;
+#endif
+      if (buf.size() < count + (b - a)) buf.resize(2 * (count + (b - a)));
+      std::uint64_t* out = buf.data() + count;
+      const Scalar th = thr;
+      for (std::size_t t = a; t < b; ++t) {
+        const Scalar dx = q[0] - x_[t], dy = q[1] - y_[t], dz = q[2] - z_[t];
+        const Scalar dd = dx * dx + dy * dy + dz * dz;
+        *out = (std::uint64_t{bits(dd)} << 32) | id_[t];
+        out += (dd <= th) & (t != self);
+      }
+      count = static_cast<std::size_t>(out - buf.data());
+      const std::size_t cap = thr == inf ? k : 4 * k;
+      if (count >= cap) trim();
+    };
+    auto visit = [&](int ox, int oy, int oz, double gxy) {
+      const int cz = c[2] + oz;
+      if (cz < 0 || cz >= dim_[2]) return;
+      const double lb = gxy + gap(2, oz);
+      if (lb * keep_ > static_cast<double>(thr)) return;
+      const std::size_t kc = (static_cast<std::size_t>(c[1] + oy) * dim_[0] + (c[0] + ox)) * dim_[2] + cz;
+      scan(start_[kc], start_[kc + 1]);
+    };
+    for (int attempt = 0; attempt < 2; ++attempt) {
+      bool done = false, failed = false;
+      for (int r = 0; !done; ++r) {
+        // every cell at Chebyshev distance r (clipped to the grid)
+        for (int oy = -r; oy <= r; ++oy) {
+          const int cy = c[1] + oy;
+          if (cy < 0 || cy >= dim_[1]) continue;
+          const double gy = gap(1, oy);
+          for (int ox = -r; ox <= r; ++ox) {
+            const int cx = c[0] + ox;
+            if (cx < 0 || cx >= dim_[0]) continue;
+            const double gxy = gy + gap(0, ox);
+            if (gxy * keep_ > static_cast<double>(thr)) continue;
+            if (oy == -r || oy == r || ox == -r || ox == r) {
+              for (int oz = -r; oz <= r; ++oz) visit(ox, oy, oz, gxy);
+            } else {
+              visit(ox, oy, -r, gxy);
+              if (r > 0) visit(ox, oy, r, gxy);
+            }
+          }
+        }
+        // everything beyond ring r is at least this far (shrunk by the margin)
+        double next = std::numeric_limits<double>::infinity();
+        bool more = false;
+        for (int d = 0; d < 3; ++d) {
+          if (c[d] + r + 1 < dim_[d]) {
+            more = true;
+            next = std::min(next, (c[d] + r + 1 - f[d]) * h_ - slack_);
+          }
+          if (c[d] - r - 1 >= 0) {
+            more = true;
+            next = std::min(next, (f[d] - (c[d] - r)) * h_ - slack_);
+          }
+        }
+        if (outside_ > 0) {  // points outside the grid's box lie beyond its faces
+          more = true;
+          for (int d = 0; d < 3; ++d) {
+            next = std::min(next, f[d] * h_ - slack_);
+            next = std::min(next, (dim_[d] - f[d]) * h_ - slack_);
+          }
+        }
+        if (!more) {
+          done = true;
+        } else {
+          const double nb = next > 0 ? next * next : 0.0;
+          if (nb * keep_ > static_cast<double>(thr)) {
+            done = true;
+          } else if (r >= max_ring) {
+            done = failed = true;
+          }
+        }
+      }
+      if (!failed && count >= k) {
+#ifdef SYLVA_GRID_STATS
+        stat_surv += count;
+#endif
+#ifndef SYLVA_GRID_NOSORT
+        if (count > k) std::nth_element(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(k - 1), buf.begin() + static_cast<std::ptrdiff_t>(count));
+        std::sort(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(k));
+#endif
+        for (std::size_t i = 0; i < k; ++i) {
+          idx[i] = static_cast<std::uint32_t>(buf[i]);
+          d2[i] = from_bits(static_cast<std::uint32_t>(buf[i] >> 32));
+        }
+        return true;
+      }
+      if (failed || thr == inf) return false;  // the tree answers
+      thr = inf;  // the guess was too small: search again without it
+      count = 0;
+    }
+    return false;
+  }
+
+  /// @brief The k nearest of the points in slots [b, e): row t − b of (idx, d2) for
+///        slot t. Cell by cell: the points of the 3×3×3 block of cells around a cell
+///        are gathered once, and each query of the cell takes the k smallest of its
+///        distances to them, which is exact when its k-th distance does not exceed its
+///        distance to the block's boundary. Queries where it does go to
+///        `fallback(t, idx_row, d2_row)` (which must give the exact answer).
+  template <class Fallback>
+  void knn_range(std::size_t b, std::size_t e, std::size_t k, bool skip_self, std::uint32_t* idx, Scalar* d2,
+                 Fallback&& fallback) const {
+    if (b >= e || k == 0) return;
+    thread_local Block blk;
+    std::vector<std::uint64_t>& buf = keys_buffer(0);
+    if (buf.size() < 4 * k + 64) buf.resize(4 * k + 64);
+    // cell of slot b
+    std::size_t cell = static_cast<std::size_t>(std::upper_bound(start_.begin(), start_.end(), static_cast<std::uint32_t>(b)) - start_.begin()) - 1;
+    Scalar guess = std::numeric_limits<Scalar>::infinity();
+    // first threshold: alpha x the previous query's k-th squared distance, grown by
+    // `grow` while fewer than k points lie within it (measured: 84 % need one pass)
+    constexpr double alpha = 1.25;
+    constexpr float grow = 1.3f;
+    std::size_t t = b;
+    while (t < e) {
+      while (start_[cell + 1] <= t) ++cell;
+      const std::size_t qe = std::min<std::size_t>(e, start_[cell + 1]);
+      // cell coordinates (key = (cy * nx + cx) * nz + cz)
+      const int cz = static_cast<int>(cell % static_cast<std::size_t>(dim_[2]));
+      const std::size_t cxy = cell / static_cast<std::size_t>(dim_[2]);
+      const int cx = static_cast<int>(cxy % static_cast<std::size_t>(dim_[0]));
+      const int cy = static_cast<int>(cxy / static_cast<std::size_t>(dim_[0]));
+      gather(cx, cy, cz, blk);
+      const int c[3] = {cx, cy, cz};
+      const std::size_t m = blk.x.size();
+      if (buf.size() < m + 1) buf.resize(m + 1);
+      std::uint64_t* keys = buf.data();
+      for (; t < qe; ++t) {
+        const Scalar qx = x_[t], qy = y_[t], qz = z_[t];
+        const std::uint32_t self = skip_self ? id_[t] : no_slot;
+        // distance from the query to the block's boundary (cell units), per side
+        double margin = std::numeric_limits<double>::infinity();
+        const Scalar qq[3] = {qx, qy, qz};
+        for (int d = 0; d < 3; ++d) {
+          const double f = (static_cast<double>(qq[d]) - lo_[d]) * inv_h_;
+          if (c[d] - 1 >= 0) margin = std::min(margin, f - (c[d] - 1));
+          else if (outside_ > 0) margin = std::min(margin, f);
+          if (c[d] + 1 < dim_[d]) margin = std::min(margin, (c[d] + 2) - f);
+          else if (outside_ > 0) margin = std::min(margin, dim_[d] - f);
+        }
+        margin = margin * h_ - slack_;
+        const double cert = margin > 0 ? margin * margin * keep_ : 0.0;  // certified up to this d²
+        // squared lower bounds of the distance to the cells at offset -1, 0, +1 per axis
+        double g[3][3];
+        for (int d = 0; d < 3; ++d) {
+          const double f = (static_cast<double>(qq[d]) - lo_[d]) * inv_h_;
+          const double lo_gap = (f - c[d]) * h_ - slack_, hi_gap = (c[d] + 1 - f) * h_ - slack_;
+          g[d][0] = lo_gap > 0 ? lo_gap * lo_gap * keep_ : 0.0;
+          g[d][1] = 0.0;
+          g[d][2] = hi_gap > 0 ? hi_gap * hi_gap * keep_ : 0.0;
+        }
+        const float* X = blk.x.data();
+        const float* Y = blk.y.data();
+        const float* Z = blk.z.data();
+        const std::uint32_t* ID = blk.id.data();
+        const Scalar certf = cert >= static_cast<double>(std::numeric_limits<Scalar>::max())
+                                 ? std::numeric_limits<Scalar>::infinity()
+                                 : static_cast<Scalar>(cert) > cert ? std::nextafter(static_cast<Scalar>(cert), Scalar(0))
+                                                                    : static_cast<Scalar>(cert);
+        std::uint32_t* ri = idx + (t - b) * k;
+        Scalar* rd = d2 + (t - b) * k;
+        bool ok = false;
+        std::uint64_t* K = keys;
+        Scalar thr = std::min(guess, certf);
+        int pass_count = 0;
+        for (int pass = 0; pass < 6 && !ok; ++pass) {
+          ++pass_count;
+          std::size_t cnt = 0;
+          const double thr_d = static_cast<double>(thr);
+          for (const auto& sg : blk.seg) {
+            if (g[0][sg.o[0] + 1] + g[1][sg.o[1] + 1] + g[2][sg.o[2] + 1] > thr_d) continue;
+#ifdef SYLVA_GRID_STATS
+            stat_scanned += sg.e - sg.b;
+#endif
+            for (std::size_t i = sg.b; i < sg.e; ++i) {  // branch-free compaction
+              const float dx = qx - X[i], dy = qy - Y[i], dz = qz - Z[i];
+              const float dd = dx * dx + dy * dy + dz * dz;
+              K[cnt] = (std::uint64_t{bits(dd)} << 32) | ID[i];
+              cnt += (dd <= thr) & (ID[i] != self);
+            }
+          }
+          if (cnt >= k) {
+            select_k(K, cnt, k);
+            for (std::size_t i = 0; i < k; ++i) {
+              ri[i] = static_cast<std::uint32_t>(K[i]);
+              rd[i] = from_bits(static_cast<std::uint32_t>(K[i] >> 32));
+            }
+            ok = true;
+          } else if (thr >= certf) {
+            break;  // fewer than k points certified: the fallback answers
+          } else {
+            thr = std::min(certf, thr * grow);
+          }
+        }
+#ifdef SYLVA_GRID_STATS
+        stat_fb += !ok;
+        stat_surv += pass_count; stat_hist[std::min(pass_count,7)]++;
+#endif
+        if (!ok) fallback(t, ri, rd);
+        guess = static_cast<Scalar>(alpha * static_cast<double>(rd[k - 1]));
+      }
+    }
+  }
+
+private:
+  static constexpr std::uint32_t outside = std::numeric_limits<std::uint32_t>::max();
+  static constexpr int max_ring = 4;
+
+  static std::uint32_t bits(float v) {
+    std::uint32_t b;
+    std::memcpy(&b, &v, 4);
+    return b;
+  }
+  static float from_bits(std::uint32_t b) {
+    float v;
+    std::memcpy(&v, &b, 4);
+    return v;
+  }
+  struct Block {
+    std::vector<float> x, y, z, d;
+    std::vector<std::uint32_t> id;
+    struct Seg {
+      std::uint32_t b, e;
+      int o[3];  // cell offset from the block's centre cell, -1..1
+    };
+    std::vector<Seg> seg;
+  };
+  /// The points of the cells (cx ± 1, cy ± 1, cz ± 1) clipped to the grid, in blk.
+  void gather(int cx, int cy, int cz, Block& blk) const {
+    blk.x.clear();
+    blk.y.clear();
+    blk.z.clear();
+    blk.id.clear();
+    blk.seg.clear();
+    const int z0 = std::max(0, cz - 1), z1 = std::min(dim_[2] - 1, cz + 1);
+    for (int y = std::max(0, cy - 1); y <= std::min(dim_[1] - 1, cy + 1); ++y)
+      for (int x = std::max(0, cx - 1); x <= std::min(dim_[0] - 1, cx + 1); ++x) {
+        const std::size_t col = (static_cast<std::size_t>(y) * dim_[0] + x) * dim_[2];
+        const std::size_t a = start_[col + z0], e = start_[col + z1 + 1];
+        blk.x.insert(blk.x.end(), x_.begin() + a, x_.begin() + e);
+        blk.y.insert(blk.y.end(), y_.begin() + a, y_.begin() + e);
+        blk.z.insert(blk.z.end(), z_.begin() + a, z_.begin() + e);
+        blk.id.insert(blk.id.end(), id_.begin() + a, id_.begin() + e);
+        std::uint32_t pos = static_cast<std::uint32_t>(blk.x.size() - (e - a));
+        for (int z = z0; z <= z1; ++z) {
+          const std::uint32_t len = start_[col + z + 1] - start_[col + z];
+          if (len) blk.seg.push_back({pos, pos + len, {x - cx, y - cy, z - cz}});
+          pos += len;
+        }
+      }
+  }
+  /// Sorts the k smallest of keys[0, n) into keys[0, k).
+  static void select_k(std::uint64_t* keys, std::size_t n, std::size_t k) {
+    if (n > 2 * k + 16) {
+      std::nth_element(keys, keys + (k - 1), keys + n);
+      n = k;
+    }
+    // insertion sort of the (few) candidates, then the first k are the answer
+    for (std::size_t i = 1; i < n; ++i) {
+      const std::uint64_t v = keys[i];
+      std::size_t j = i;
+      while (j > 0 && keys[j - 1] > v) {
+        keys[j] = keys[j - 1];
+        --j;
+      }
+      keys[j] = v;
+    }
+  }
+
+  /// Per-thread key buffers: 0 for knn_range, 1 for knn_slot (which knn_range's
+  /// fallback may call while knn_range holds a pointer into buffer 0).
+  static std::vector<std::uint64_t>& keys_buffer(int which) {
+    thread_local std::vector<std::uint64_t> buf[2] = {std::vector<std::uint64_t>(1024), std::vector<std::uint64_t>(1024)};
+    return buf[which];
+  }
+
+  void setup(const double lo[3], double h) {
+    h_ = h;
+    inv_h_ = 1.0 / h;
+    slack_ = 1e-6 * h;
+    for (int d = 0; d < 3; ++d) {
+      lo_[d] = lo[d];
+      dim_[d] = static_cast<int>(std::floor((hi_of(d) - lo[d]) * inv_h_)) + 1;
+    }
+  }
+  double hi_of(int d) const { return hi_[d]; }
+
+  std::uint32_t cell_of(const Scalar* p) const {
+    std::size_t c[3];
+    for (int d = 0; d < 3; ++d) {
+      const double f = (static_cast<double>(p[d]) - lo_[d]) * inv_h_;
+      if (!(f >= 0.0) || f >= static_cast<double>(dim_[d])) return outside;
+      c[d] = std::min<std::size_t>(static_cast<std::size_t>(dim_[d] - 1), static_cast<std::size_t>(f));
+    }
+    return static_cast<std::uint32_t>((c[1] * dim_[0] + c[0]) * dim_[2] + c[2]);
+  }
+
+  std::size_t count_nonempty(const Scalar* xyz, std::vector<std::uint32_t>& cell) {
+    const std::size_t cells = static_cast<std::size_t>(dim_[0]) * dim_[1] * dim_[2];
+    std::vector<std::uint8_t> seen(cells, 0);
+    std::size_t ne = 0;
+    for (std::size_t i = 0; i < n_; ++i) {
+      cell[i] = cell_of(xyz + 3 * i);
+      if (cell[i] != outside && !seen[cell[i]]) {
+        seen[cell[i]] = 1;
+        ++ne;
+      }
+    }
+    return ne;
+  }
+
+  /// Shrinks [lo, hi] to the 0.1 % and 99.9 % quantiles of each axis, widened by 10 %
+  /// of their spread (so that the ordinary tails stay inside and only far outliers
+  /// are left out).
+  void clip_quantiles(const Scalar* xyz, std::size_t n, double lo[3], double hi[3]) {
+    std::vector<Scalar> v(n);
+    const std::size_t a = n / 1000, b = n - 1 - n / 1000;
+    for (int d = 0; d < 3; ++d) {
+      for (std::size_t i = 0; i < n; ++i) v[i] = xyz[3 * i + d];
+      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(a), v.end());
+      const double qa = static_cast<double>(v[a]);
+      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(b), v.end());
+      const double qb = static_cast<double>(v[b]);
+      lo[d] = std::max(lo[d], qa - 0.1 * (qb - qa));
+      hi[d] = std::min(hi[d], qb + 0.1 * (qb - qa));
+      hi_[d] = hi[d];
+    }
+  }
+
+  std::size_t n_ = 0;
+  bool usable_ = false;
+  double lo_[3] = {0, 0, 0}, hi_[3] = {0, 0, 0};
+  double h_ = 1, inv_h_ = 1, slack_ = 0;
+  // a bound b (m²) rules a cell out when b * keep_ > worst: float distances carry a
+  // relative error of a few 1e-7, so the margin 1e-5 can never drop a candidate
+  static constexpr double keep_ = 1.0 - 1e-5;
+  int dim_[3] = {1, 1, 1};
+  std::size_t outside_ = 0;
+  std::vector<std::uint32_t> start_;
+  std::vector<Scalar> x_, y_, z_;
+  std::vector<std::uint32_t> id_, pt_, slot_;
+};
+
+}  // namespace detail
+}  // namespace spatial
+}  // namespace sylva
