@@ -51,12 +51,16 @@ const char* usage =
     "                        with sigma-cloud = A, A+S, ..., B and tabulate each outcome\n"
     "                        (RMS, settling, tree-top offsets)\n"
     "tree tops (when CLOUD is a file): tops of the tie-point canopy (highest tie point\n"
-    "per cell minus the terrain) vs tops of the LiDAR CHM (0.5 m DSM minus the lowest-\n"
-    "point terrain, 5 m cells), mutual nearest pairs; offsets after the initial\n"
-    "alignment and after the optimisation in the table and the JSON:\n"
+    "per cell minus the terrain; each top moved to the highest tie point within a cell\n"
+    "of the grid maximum) vs tops of the LiDAR CHM (0.5 m DSM minus the lowest-point\n"
+    "terrain, 5 m cells), mutual nearest pairs, pairs with a top within its detection\n"
+    "window of the border left out; offsets after the initial alignment and after the\n"
+    "optimisation in the table and the JSON:\n"
     "  --treetop-cell M      cell of the tie-point canopy grid, m (1)\n"
     "  --treetop-radius M    pairs farther apart are not matched, m (2.5)\n"
     "  --treetop-min-height M  lowest tree top, m above ground (5)\n"
+    "  --treetop-grid-positions  tops at their grid positions (no move to a tie point)\n"
+    "  --treetop-keep-border keep pairs on the border of the compared area\n"
     "  --no-treetops         skip the tree-top comparison\n"
     "  --svg-convergence F   SVG: mean camera displacement per outer iteration\n"
     "  --svg-displacement F  SVG: horizontal camera displacement field (arrows)\n"
@@ -96,14 +100,15 @@ sylva::report::Json stats_json(const sylva::ba::BlockStats& s) {
 int main(int argc, char** argv) {
   return sylva::cli::run("sylva-align", usage, [&]() -> int {
     using namespace sylva;
-    cli::Args args(argc, argv, {"point-to-point", "fix-intrinsics", "fix-distortion", "plain", "canopy", "no-treetops"});
+    cli::Args args(argc, argv, {"point-to-point", "fix-intrinsics", "fix-distortion", "plain", "canopy", "no-treetops", "treetop-grid-positions",
+                                  "treetop-keep-border"});
     if (args.help()) {
       std::fputs(usage, stdout);
       return 0;
     }
     args.allow({"out", "iterations", "sigma-cloud", "gate", "sigma-px", "sigma-gnss", "sigma-imu", "point-to-point", "fix-intrinsics",
                 "fix-distortion", "plain", "canopy", "canopy-cell", "weight-sweep", "svg-convergence", "svg-displacement",
-                "treetop-cell", "treetop-radius", "treetop-min-height", "no-treetops"});
+                "treetop-cell", "treetop-radius", "treetop-min-height", "treetop-grid-positions", "treetop-keep-border", "no-treetops"});
     if (args.positional().size() != 2) throw cli::UsageError("expected BLOCK.xml and CLOUD.las");
     if (!args.has("out")) throw cli::UsageError("--out ADJUSTED.xml is required");
     const std::string block_path = args.positional()[0], cloud_path = args.positional()[1];
@@ -148,6 +153,8 @@ int main(int argc, char** argv) {
     if (!(tto.match_radius_m > 0.0)) throw cli::UsageError("--treetop-radius must be > 0");
     tto.tops.min_height_m = args.number("treetop-min-height", 5.0);
     if (!(tto.tops.min_height_m >= 0.0)) throw cli::UsageError("--treetop-min-height must be >= 0");
+    tto.snap_to_points = !args.has("treetop-grid-positions");
+    tto.drop_edge_pairs = !args.has("treetop-keep-border");
     const bool treetops = !args.has("no-treetops") && cloud_path != "-";
 
     const auto t0 = std::chrono::steady_clock::now();
