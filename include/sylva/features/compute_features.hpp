@@ -42,6 +42,7 @@
 #include "sylva/features/feature_table.hpp"
 #include "sylva/features/neighbourhood.hpp"
 #include "sylva/features/optimal_neighbourhood.hpp"
+#include "sylva/spatial/detail/grid_knn.hpp"
 #include "sylva/spatial/kd_tree.hpp"
 #include "sylva/spatial/knn_all.hpp"
 #include "sylva/spatial/radius_all.hpp"
@@ -57,6 +58,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -243,20 +245,80 @@ public:
     if (opt_.neighbourhood.type == NeighbourhoodType::cylinder) {
       plan_ = std::make_unique<PlanView>(PlanView{&xyz_});
       tree2_ = std::make_unique<spatial::KdTree<PlanView, float>>(*plan_);
+    } else if (opt_.neighbourhood.type == NeighbourhoodType::knn || opt_.neighbourhood.type == NeighbourhoodType::optimal) {
+      // k nearest: a uniform grid answers (spatial/detail/grid_knn.hpp, exact, same
+      // metric and ties as the tree); the k-d tree is built only if some query needs
+      // it (points outside the grid's box, queries it cannot certify).
+      const std::size_t k = opt_.neighbourhood.type == NeighbourhoodType::knn ? opt_.neighbourhood.k : opt_.neighbourhood.k_max;
+      // packed floats exactly as KdTree makes them (anchor: centre of the bounding box)
+      Box3d box;
+      for (std::size_t i = 0; i < n_; ++i) box.extend(p(i));
+      const Eigen::Vector3d anchor = box.min + 0.5 * (box.max - box.min);
+      std::vector<float> packed(3 * n_);
+      for (std::size_t i = 0; i < n_; ++i)
+        for (int d = 0; d < 3; ++d) packed[3 * i + d] = static_cast<float>(xyz_[3 * i + d] - anchor[d]);
+      if (k <= 128 && n_ >= 64) {
+        grid_ = std::make_unique<spatial::detail::GridKnn<float>>(packed.data(), nullptr, n_, std::min(k, n_));
+        if (!grid_->usable()) grid_.reset();
+      }
+      if (!grid_) tree3_ = std::make_unique<spatial::KdTree<LocalRange, float>>(*local_);
     } else {
       tree3_ = std::make_unique<spatial::KdTree<LocalRange, float>>(*local_);
     }
   }
-
-  std::size_t size() const { return n_; }
-  const std::vector<std::string>& names() const { return names_; }
 
   /// Per-thread buffers.
   struct Scratch {
     std::vector<std::uint32_t> idx;
     std::vector<float> d2;
     std::vector<std::pair<float, std::uint32_t>> pairs;
+    std::vector<std::uint32_t> run_idx;
+    std::vector<float> run_d2;
   };
+  /// True when k nearest neighbourhoods come from the grid (rows are then best
+  /// computed in the grid's slot order: rows_by_slot).
+  bool grid_ready() const { return grid_ != nullptr; }
+  /// Slot of row i in the grid (GridKnn::no_slot when outside it).
+  std::uint32_t slot_of(std::size_t i) const { return grid_->slot_of(i); }
+
+  /// Computes the rows rows[0, m) (sorted by slot, outside rows last) into
+  /// out + (row − base) · columns: runs of consecutive slots share the grid's cell blocks.
+  void rows_by_slot(const std::uint32_t* rows, std::size_t m, std::size_t base, double* out, std::uint8_t* valid,
+                    Scratch& s) const {
+    const Neighbourhood& nb = opt_.neighbourhood;
+    const std::size_t k = std::min(n_, nb.type == NeighbourhoodType::knn ? nb.k : nb.k_max);
+    const std::size_t cols = names_.size();
+    std::size_t a = 0;
+    while (a < m) {
+      const std::uint32_t s0 = grid_->slot_of(rows[a]);
+      std::size_t e = a + 1;
+      if (s0 != spatial::detail::GridKnn<float>::no_slot)
+        while (e < m && grid_->slot_of(rows[e]) == s0 + (e - a)) ++e;
+      const std::size_t len = e - a;
+      if (s.run_idx.size() < len * k) {
+        s.run_idx.resize(len * k);
+        s.run_d2.resize(len * k);
+      }
+      if (s0 != spatial::detail::GridKnn<float>::no_slot) {
+        grid_->knn_range(s0, s0 + len, k, false, s.run_idx.data(), s.run_d2.data(),
+                         [&](std::size_t t, std::uint32_t* ri, float* rd) {
+                           if (!grid_->knn_slot(t, k, false, ri, rd)) tree_knn(grid_->point_of(t), k, ri, rd);
+                         });
+      } else {
+        tree_knn(rows[a], k, s.run_idx.data(), s.run_d2.data());
+      }
+      for (std::size_t j = a; j < e; ++j) {
+        const std::size_t i = rows[j];
+        row_with(i, s.run_idx.data() + (j - a) * k, k, out + (i - base) * cols, valid[i - base], s);
+      }
+      a = e;
+    }
+  }
+
+  std::size_t size() const { return n_; }
+  const std::vector<std::string>& names() const { return names_; }
+
+
 
   /// Computes rows [b, e) into out (row r at out + (r − b) · columns).
   void rows(std::size_t b, std::size_t e, double* out, std::uint8_t* valid, Scratch& s) const {
@@ -324,7 +386,7 @@ private:
       return m;
     }
     float q[3];
-    if (tree3_) tree3_->to_packed(p(i), q);
+    if (tree3_ && !grid_) tree3_->to_packed(p(i), q);
     switch (nb.type) {
       case NeighbourhoodType::knn:
       case NeighbourhoodType::optimal: {
@@ -332,6 +394,13 @@ private:
         if (s.idx.size() < k) {
           s.idx.resize(k);
           s.d2.resize(k);
+        }
+        if (grid_) {
+          const std::size_t kk = std::min(k, n_);
+          const std::uint32_t slot = grid_->slot_of(i);
+          if (slot == spatial::detail::GridKnn<float>::no_slot || !grid_->knn_slot(slot, kk, false, s.idx.data(), s.d2.data()))
+            tree_knn(i, kk, s.idx.data(), s.d2.data());
+          return kk;
         }
         return tree3_->knn_packed(q, k, s.idx.data(), s.d2.data());
       }
@@ -355,18 +424,36 @@ private:
     return 0;
   }
 
+  /// The k-d tree, built on first use when the grid answers k nearest neighbourhoods.
+  const spatial::KdTree<LocalRange, float>& tree3() const {
+    if (grid_) std::call_once(tree_once_, [&] { tree3_ = std::make_unique<spatial::KdTree<LocalRange, float>>(*local_); });
+    return *tree3_;
+  }
+  void tree_knn(std::size_t i, std::size_t k, std::uint32_t* idx, float* d2) const {
+    const auto& t = tree3();
+    float q[3];
+    t.to_packed(p(i), q);
+    const std::size_t got = t.knn_packed(q, k, idx, d2);
+    SYLVA_ASSERT(got == k);
+  }
+
   void row(std::size_t i, double* out, std::uint8_t& valid, Scratch& s) const {
-    std::size_t m = neighbours(i, s);
+    const std::size_t m = neighbours(i, s);
+    row_with(i, s.idx.data(), m, out, valid, s);
+  }
+
+  void row_with(std::size_t i, const std::uint32_t* nbr, std::size_t m, double* out, std::uint8_t& valid, Scratch& s) const {
+    (void)s;
     const Eigen::Vector3d pi = p(i);
     std::size_t k_opt = 0;
     if (opt_.neighbourhood.type == NeighbourhoodType::optimal) {
       const Neighbourhood& nb = opt_.neighbourhood;
       const OptimalNeighbourhood o = optimal_k(
-          m, [&](std::size_t j) { return Eigen::Vector3d(p(s.idx[j]) - pi); }, nb.k_min, nb.k_max, nb.k_step);
+          m, [&](std::size_t j) { return Eigen::Vector3d(p(nbr[j]) - pi); }, nb.k_min, nb.k_max, nb.k_step);
       m = o.k;
       k_opt = o.k;
     }
-    const std::uint32_t* idx = s.idx.data();
+    const std::uint32_t* idx = nbr;
     const Covariance c = covariance_of(m, [&](std::size_t j) { return p(idx[j]); });
     const EigenFeatures f = features_from(eigen_decomposition_unchecked(c.matrix), m);
     valid = f.valid ? 1 : 0;
@@ -457,7 +544,9 @@ private:
   std::vector<double> xyz_;
   std::unique_ptr<LocalRange> local_;
   std::unique_ptr<PlanView> plan_;
-  std::unique_ptr<spatial::KdTree<LocalRange, float>> tree3_;
+  mutable std::unique_ptr<spatial::KdTree<LocalRange, float>> tree3_;
+  mutable std::once_flag tree_once_;
+  std::unique_ptr<spatial::detail::GridKnn<float>> grid_;
   std::unique_ptr<spatial::KdTree<PlanView, float>> tree2_;
   std::vector<Feature> cols_;
   std::vector<std::string> names_;
@@ -473,6 +562,29 @@ template <class Policy>
 void run_rows(const Policy& policy, const FeatureEngine& engine, std::size_t b, std::size_t e, double* out,
               std::uint8_t* valid, Progress& progress) {
   const std::size_t cols = engine.names().size();
+  if (engine.grid_ready()) {
+    // rows in the grid's slot order (points outside it last), so that consecutive
+    // queries share the grid's cell blocks; each row still depends on its point alone
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> keyed(e - b);
+    for (std::size_t i = b; i < e; ++i) keyed[i - b] = {engine.slot_of(i), static_cast<std::uint32_t>(i)};
+    std::sort(keyed.begin(), keyed.end());
+    std::vector<std::uint32_t> rows(e - b);
+    for (std::size_t j = 0; j < rows.size(); ++j) rows[j] = keyed[j].second;
+    keyed = {};
+    constexpr std::size_t grain = 2048;
+    exec::parallel_for(
+        policy, e - b,
+        [&](std::size_t lo, std::size_t hi) {
+          FeatureEngine::Scratch s;
+          for (std::size_t blk = lo; blk < hi; blk += grain) {
+            const std::size_t end = std::min(hi, blk + grain);
+            engine.rows_by_slot(rows.data() + blk, end - blk, b, out, valid, s);
+            progress.step(end - blk);
+          }
+        },
+        grain);
+    return;
+  }
   exec::parallel_for(
       policy, e - b,
       [&](std::size_t lo, std::size_t hi) {

@@ -173,11 +173,13 @@ KnnResult<Scalar> knn_all(const Policy& policy, const KdTree<Range, Scalar>& tre
   const std::size_t n = tree.size();
   const std::size_t avail = options.exclude_self && n > 0 ? n - 1 : n;
   const std::size_t kk = std::min(k, avail);
-  if (kk > 0 && kk <= 128 && n >= 64) {
-    // A uniform grid answers most self queries faster than the tree (no descent,
-    // contiguous cells); the tree takes the rest.
-    const detail::GridKnn<Scalar> grid(tree.packed(), tree.order().data(), n, kk);
-    if (grid.usable()) return detail::knn_rows_grid(policy, tree, grid, kk, options);
+  if constexpr (std::is_same<Scalar, float>::value) {
+    if (kk > 0 && kk <= 128 && n >= 64) {
+      // A uniform grid answers most self queries faster than the tree (no descent,
+      // contiguous cells); the tree takes the rest.
+      const detail::GridKnn<Scalar> grid(tree.packed(), tree.order().data(), n, kk);
+      if (grid.usable()) return detail::knn_rows_grid(policy, tree, grid, kk, options);
+    }
   }
   // Visit the points in the tree's leaf order (packed index j), write row order()[j].
   return detail::knn_rows(policy, tree, tree.packed(), nullptr, tree.order().data(), n, std::min(k, avail), true,
