@@ -170,34 +170,30 @@ TEST_CASE("tree_top_offsets: a rigid shift of the tie cloud moves its tops with 
   CHECK(j_grid > 0.1);  // the cell quantisation the snap removes (measured 0.33 m)
 
   // the border: an area that cuts the crowns of the first column of trees (x = 5..7 m)
-  ba::TreeTopOffsetOptions e = o;
-  e.area = Box2d(Eigen::Vector2d(6.0, 2.0), Eigen::Vector2d(58.0, 58.0));
-  auto near_border = [&](const ba::TreeTopOffsets& r, const ba::TreeTopOffsetOptions& v) {
+  const Box2d cut(Eigen::Vector2d(6.0, 2.0), Eigen::Vector2d(58.0, 58.0));
+  auto near_border = [&](const ba::TreeTopOffsets& r) {
     std::size_t n = 0;
     for (const auto& p : r.pairs)
       for (const Eigen::Vector3d& t : {p.tie_top, p.lidar_top}) {
-        const double m = 0.5 * raster::detail::window_diameter(v.tops, t.z());
-        const Box2d& a = *v.area;
-        if (t.x() - a.min.x() < m || a.max.x() - t.x() < m || t.y() - a.min.y() < m || a.max.y() - t.y() < m) {
+        const double m = 0.5 * raster::detail::window_diameter(o.tops, t.z());
+        if (t.x() - cut.min.x() < m || cut.max.x() - t.x() < m || t.y() - cut.min.y() < m || cut.max.y() - t.y() < m) {
           ++n;
           break;
         }
       }
     return n;
   };
-  const auto kept = [&] {
-    ba::TreeTopOffsetOptions k = e;
-    k.drop_edge_pairs = false;
-    return ba::tree_top_offsets(ties, chm, dtm, k);
-  }();
-  const auto dropped = ba::tree_top_offsets(ties, chm, dtm, e);
+  ba::TreeTopOffsetOptions e = o;
+  e.area = cut;
   ba::TreeTopOffsetOptions k = e;
   k.drop_edge_pairs = false;
-  MESSAGE("area cutting crowns: " << kept.count() << " pairs (" << near_border(kept, k) << " on the border, max offset " << kept.max_m << " m) -> "
+  const auto kept = ba::tree_top_offsets(ties, chm, dtm, k);
+  const auto dropped = ba::tree_top_offsets(ties, chm, dtm, e);
+  MESSAGE("area cutting crowns: " << kept.count() << " pairs (" << near_border(kept) << " on the border, max offset " << kept.max_m << " m) -> "
                                   << dropped.count() << " (max " << dropped.max_m << " m)");
-  CHECK(near_border(kept, k) > 0);
-  CHECK(near_border(dropped, e) == 0);
-  CHECK(dropped.count() == kept.count() - near_border(kept, k));
+  CHECK(near_border(kept) > 0);
+  CHECK(near_border(dropped) == 0);
+  CHECK(dropped.count() == kept.count() - near_border(kept));
 }
 
 TEST_CASE("match_tree_tops: mutual nearest neighbours only; bad options and input are clear errors") {
@@ -264,17 +260,19 @@ CriterionRun run_criterion(const std::string& preset, double gnss_sigma_h_m, dou
   if (const char* e = std::getenv("SYLVA_TT_SCALE")) scale = std::atof(e);
   const auto t0 = std::chrono::steady_clock::now();
   const sim::Preset pr = sim::make_preset(preset, scale);
-  const sim::Scene scene = sim::make_scene(pr.scene, 7);
+  std::uint64_t seed = 7;  // the criterion's seed; SYLVA_TT_SEED only for exploring the spread
+  if (const char* e = std::getenv("SYLVA_TT_SEED")) seed = std::strtoull(e, nullptr, 10);
+  const sim::Scene scene = sim::make_scene(pr.scene, seed);
   sim::UlsOptions uo = pr.uls;
   if (uo.keep_margin_m < 0.0) uo.keep_margin_m = pr.scene.margin_m;
   uo.density_per_m2 = 20.0;
-  const PointCloud uls = sim::simulate_uls(exec::par{2}, scene, uo, 7);
+  const PointCloud uls = sim::simulate_uls(exec::par{2}, scene, uo, seed);
   sim::PhotoBlockOptions po = pr.photo_block;
   po.gnss_sigma_horizontal_m = gnss_sigma_h_m;
   po.pixel_sigma_px = pixel_sigma_px;
   po.tie_points_per_m2 = ties_per_m2;
   po.control_points = 0;
-  const sim::PhotoBlock blk = sim::simulate_photo_block(exec::par{2}, scene, po, 7);
+  const sim::PhotoBlock blk = sim::simulate_photo_block(exec::par{2}, scene, po, seed);
   const io::BlocksExchange be = sim::to_blocks_exchange(blk, scene);
   const double tsim = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
