@@ -21,9 +21,10 @@
 ///     (parabolically refined on the smoothed grid) quantise a top by up to half a
 ///     cell, so a rigid shift of the cloud by a few centimetres could move a top by
 ///     0.5–0.7 m (a point crosses a cell border and another cell becomes the
-///     maximum). With the snap a top moves with the cloud (see the test case
-///     "tree-top criterion ... leaf-on": shifts of the true tie points by up to
-///     0.42 m moved the tops by the shift ± 0.73 m on the grid, ± 0 with the snap);
+///     maximum). With the snap a top moves exactly with the cloud: rigid shifts of
+///     up to 0.42 m moved the grid tops by the shift ± 0.33 m on the hand-built
+///     stand of tests/ba/test_treetop_offsets.cpp and ± 0.73 m on the true tie
+///     points of the simulated leaf-on block, the snapped tops by the shift ± 0;
 ///  3. matching: mutual nearest neighbours in the horizontal plane within
 ///     `match_radius_m`: a pair (a, b) is kept when b is a's nearest LiDAR top and a
 ///     is b's nearest tie-point top — unmatched tops (missed or split crowns) are
@@ -153,7 +154,7 @@ inline bool inside(const Box2d& b, double x, double y) {
 
 /// Moves each top to the highest point of `points` (height above `dtm` at the point)
 /// within `radius_m` of its position; a top without such a point stays. Tops are
-/// re-sorted by decreasing height. O(points · tops per cell + tops · (radius/cell)²).
+/// re-sorted by decreasing height. O(points · tops per bucket + 9 · tops).
 template <class Range>
 void snap_tops_to_points(std::vector<raster::TreeTop>& tops, const Range& points, const raster::Grid& dtm, double radius_m) {
   if (tops.empty() || !(radius_m > 0.0)) return;
