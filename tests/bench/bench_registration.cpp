@@ -6,6 +6,11 @@
 //
 // Run: bench_registration [OUT_DIR] [points] [translation_eps_m] [rotation_eps_deg]
 //      (tolerances default to the peers' defaults, 1e-3 m and 0.1 deg)
+//
+// Each method runs twice: with the peers' parameter test (update below eps_m and
+// eps_deg) and with sylva's point-motion test (`+motion`: no source point moves more
+// than eps_m in the last update; IcpOptions::point_motion_test). Times are wall and
+// CPU (user + sys of the process) seconds, best of 3.
 #include "sylva/graph/tree_tops_io.hpp"
 #include "sylva/io/io.hpp"
 #include "sylva/registration/icp.hpp"
@@ -14,6 +19,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <numeric>
@@ -52,22 +58,33 @@ int main(int argc, char** argv) {
   graph::write_transform(out + "/bench_reference.txt", to_world(p.T_target_source, src.origin(), tgt.origin()));
   graph::write_transform(out + "/bench_init.txt", to_world(T0, src.origin(), tgt.origin()));
   std::printf("%zu source, %zu target points\n", src.size(), tgt.size());
-  std::printf("%-8s %-14s %8s %6s %14s %14s\n", "threads", "method", "time(s)", "iter", "planim.RMSE", "altim.RMSE");
+  std::printf("%-8s %-22s %8s %8s %6s %14s %14s\n", "threads", "method", "time(s)", "cpu(s)", "iter", "planim.RMSE",
+              "altim.RMSE");
+  auto cpu_now = [] { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; };
   for (unsigned threads : {1u, 2u}) {
-    for (IcpMethod m : {IcpMethod::point_to_plane, IcpMethod::plane_to_plane}) {
+    for (int variant = 0; variant < 4; ++variant) {
+      const IcpMethod m = variant % 2 ? IcpMethod::plane_to_plane : IcpMethod::point_to_plane;
       IcpOptions o;
+      o.point_motion_test = variant >= 2;
       o.method = m;
       o.max_distance_m = {1.0};  // one distance, as the peers are run
       o.max_iterations = 64;
       o.translation_epsilon_m = eps_m;  // the peers' default tolerances (small_gicp: 1e-3 m, 0.1 deg)
       o.rotation_epsilon_rad = eps_deg * M_PI / 180;
       o.relative_cost_epsilon = 0;
-      const auto t0 = std::chrono::steady_clock::now();
-      const RegistrationResult r = icp(exec::par{threads}, src, tgt, o, T0);
-      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      double s = 1e300, cpu = 1e300;
+      RegistrationResult r;
+      for (int rep = 0; rep < 3; ++rep) {
+        const double c0 = cpu_now();
+        const auto t0 = std::chrono::steady_clock::now();
+        r = icp(exec::par{threads}, src, tgt, o, T0);
+        s = std::min(s, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        cpu = std::min(cpu, cpu_now() - c0);
+      }
       const RegistrationMetrics e = registration_metrics(exec::par{}, src, tgt, r.T_target_source, p.T_target_source);
-      std::printf("%-8u %-14s %8.3f %6d %14.4f %14.4f\n", threads, to_string(m), s, r.iterations, e.rmse_planimetric_m,
-                  e.rmse_altimetric_m);
+      const std::string name = std::string(to_string(m)) + (o.point_motion_test ? "+motion" : "");
+      std::printf("%-8u %-22s %8.3f %8.3f %6d %14.4f %14.4f\n", threads, name.c_str(), s, cpu, r.iterations,
+                  e.rmse_planimetric_m, e.rmse_altimetric_m);
     }
   }
   return 0;

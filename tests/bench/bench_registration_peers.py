@@ -22,7 +22,8 @@ before the peers see them, as sylva works relative to its cloud origin; the accu
 computed in that frame exactly as sylva::registration::registration_metrics does
 (a_i = T_est p_i, b_i = T_ref p_i: planimetric RMSE sqrt(mean |(a-b)_xy|^2), altimetric
 sqrt(mean (a-b)_z^2)). Each (peer, threads) runs in a fresh process, best of --repeat;
-prints `RESULT peer threads method time_s iterations planimetric_m altimetric_m` lines
+prints `RESULT peer threads method time_s cpu_s iterations planimetric_m altimetric_m` lines
+(cpu_s: process CPU seconds, all threads)
 and, with --sylva (bench_registration's output), one side-by-side table.
 """
 import argparse
@@ -90,7 +91,7 @@ def accuracy(src, T_est, T_ref):
 def run_small_gicp(method, src, tgt, T0, threads):
     import small_gicp
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     target = small_gicp.PointCloud(tgt)
     source = small_gicp.PointCloud(src)
     ttree = small_gicp.KdTree(target, num_threads=threads)
@@ -99,14 +100,14 @@ def run_small_gicp(method, src, tgt, T0, threads):
     small_gicp.estimate_normals_covariances(source, stree, num_neighbors=20, num_threads=threads)
     r = small_gicp.align(target, source, ttree, T0, registration_type="PLANE_ICP" if method == "point_to_plane" else "GICP",
                          max_correspondence_distance=1.0, num_threads=threads, max_iterations=64)
-    return time.perf_counter() - t0, r.T_target_source, r.iterations
+    return time.perf_counter() - t0, time.process_time() - c0, r.T_target_source, r.iterations
 
 
 def run_open3d(method, src, tgt, T0, threads):
     import open3d as o3d
 
     reg = o3d.pipelines.registration
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     target = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(tgt))
     source = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(src))
     knn = o3d.geometry.KDTreeSearchParamKNN(20)
@@ -123,7 +124,7 @@ def run_open3d(method, src, tgt, T0, threads):
         r = reg.registration_generalized_icp(source, target, 1.0, T0,
                                              reg.TransformationEstimationForGeneralizedICP(), crit)
     # Open3D does not report the iteration count
-    return time.perf_counter() - t0, r.transformation, -1
+    return time.perf_counter() - t0, time.process_time() - c0, r.transformation, -1
 
 
 def worker(peer, threads, d, repeat):
@@ -138,13 +139,14 @@ def worker(peer, threads, d, repeat):
     Tref = shifted(read_transform(os.path.join(d, "bench_reference.txt")), c)
     fn = run_small_gicp if peer == "small_gicp" else run_open3d
     for method in ("point_to_plane", "plane_to_plane"):
-        best = None
+        best, cpu = None, None
         for _ in range(repeat):
-            s, T, it = fn(method, src, tgt, T0, threads)
+            s, c, T, it = fn(method, src, tgt, T0, threads)
             if best is None or s < best[0]:
                 best = (s, np.asarray(T), it)
+            cpu = c if cpu is None else min(cpu, c)
         pl, al = accuracy(src, best[1], Tref)
-        print(f"RESULT {peer} {threads} {method} {best[0]:.4f} {best[2]} {pl:.4f} {al:.4f}", flush=True)
+        print(f"RESULT {peer} {threads} {method} {best[0]:.4f} {cpu:.4f} {best[2]} {pl:.4f} {al:.4f}", flush=True)
 
 
 def main():
@@ -177,11 +179,12 @@ def main():
         with open(a.sylva) as f:
             for line in f:
                 w = line.split()
-                if len(w) == 6 and w[0].isdigit():
-                    rows.insert(0, ["sylva", w[0], w[1], w[2], w[3], w[4], w[5]])
-    print("\n%-11s %7s %-15s %8s %5s %12s %12s" % ("peer", "threads", "method", "time_s", "iter", "planim_m", "altim_m"))
-    for r in sorted(rows, key=lambda r: (r[2], int(r[1]), r[0])):
-        print("%-11s %7s %-15s %8s %5s %12s %12s" % tuple(r))
+                if len(w) == 7 and w[0].isdigit():
+                    rows.insert(0, ["sylva"] + w)
+    print("\n%-11s %7s %-22s %8s %8s %5s %12s %12s" % ("peer", "threads", "method", "time_s", "cpu_s", "iter", "planim_m",
+                                                     "altim_m"))
+    for r in sorted(rows, key=lambda r: (r[2].split("+")[0], int(r[1]), r[0], r[2])):
+        print("%-11s %7s %-22s %8s %8s %5s %12s %12s" % tuple(r))
 
 
 if __name__ == "__main__":

@@ -9,7 +9,8 @@
 #
 # The peers live in a venv BUILD_DIR/benchenv (created on first use: pip install
 # small-gicp open3d numpy). Open3D's wheel needs libusb-1.0 (Debian: libusb-1.0-0).
-# Timings are wall-clock, best of REPEAT; on a shared machine run it when it is idle.
+# Timings are wall-clock and CPU (user + sys) seconds, best of REPEAT (sylva: best of 3);
+# the load average is printed before and after; on a shared machine run it when it is idle.
 set -euo pipefail
 src="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 build="${1:-$src/build-bench}"
@@ -34,6 +35,7 @@ fi
 
 out="$build/registration_pair"
 mkdir -p "$out"
+echo "load before: $(uptime)"
 "$build/tests/bench/bench_registration" "$out" | tee "$build/registration_sylva.txt"
 "$venv/bin/python" "$src/tests/bench/bench_registration_peers.py" "$out" --threads "$threads" --repeat "$repeat" \
   --peers "$peers" --sylva "$build/registration_sylva.txt"
@@ -41,3 +43,4 @@ if [ -x "$build/tests/bench/bench_pcl" ]; then
   echo "--- PCL 1.13 (1 thread), same pair and initial pose:"
   "$build/tests/bench/bench_pcl" registration "$out" --repeat "$repeat"
 fi
+echo "load after: $(uptime)"

@@ -23,6 +23,16 @@
 /// A schedule of correspondence distances (e.g. {2, 1, 0.5, 0.25} m) runs each stage
 /// until it converges or reaches max_iterations, then continues with the next.
 ///
+/// Nearest neighbours: exact (the k-d tree's answer, same float metric and ties), but
+/// warm-started from each source point's previous answer on the target's kNN graph
+/// (detail/warm_nearest.hpp: triangle-inequality certificates; the tree only where they
+/// fail), which roughly halves an iteration's search once the steps are small.
+///
+/// Convergence: by default on the update's parameters (translation and rotation below
+/// their tolerances, like small_gicp and PCL); with point_motion_test, on the largest
+/// motion of a source point in the update, which bounds the error that a rotation
+/// tolerance leaves at the cloud's edge.
+///
 /// Parallelism: the correspondence search and the normal equations run under the
 /// execution policy in fixed blocks combined in block order, so the result is
 /// bit-identical for exec::seq and exec::par with any thread count. The target k-d
@@ -35,6 +45,7 @@
 #include "sylva/core/progress.hpp"
 #include "sylva/registration/closed_form.hpp"
 #include "sylva/registration/detail/points.hpp"
+#include "sylva/registration/detail/warm_nearest.hpp"
 #include "sylva/registration/kernels.hpp"
 #include "sylva/registration/result.hpp"
 
@@ -81,6 +92,11 @@ struct IcpOptions {
   double translation_epsilon_m = 1e-4;
   /// Converged when an update rotates less than this, rad (1e-5 rad = 0.5 mm at 50 m).
   double rotation_epsilon_rad = 1e-5;
+  /// Step test on the points instead of the parameters: converged when the update moves
+  /// no source point by more than translation_epsilon_m (rotation_epsilon_rad is then
+  /// not used). A parameter test lets a rotation of ε_rad move the cloud's edge by
+  /// ε_rad × radius (0.1° = 8.7 cm at 50 m); this one bounds what matters for accuracy.
+  bool point_motion_test = false;
   /// Also converged when the mean cost changes by less than this fraction between
   /// iterations (0 disables).
   double relative_cost_epsilon = 1e-6;
@@ -110,7 +126,8 @@ struct IcpTargetOptions {
 /// @brief The target side of ICP, prepared once: a centred copy of the points, their
 ///        k-d tree, normals and GICP covariances. Reuse it to register many sources.
 /// Thread-safety: immutable after construction; concurrent registrations may share it.
-/// Memory: about 130 bytes per point with surfaces.
+/// Memory: about 230 bytes per point with surfaces (points, tree, normals, covariances
+/// and the kNN graph that warm-starts the per-iteration nearest-neighbour search).
 class IcpTarget {
 public:
   using Tree = detail::Tree;
@@ -130,9 +147,11 @@ public:
     points_ = std::make_unique<detail::Points>(std::move(c.p));
     tree_ = std::make_unique<Tree>(*points_);
     if (options.surfaces) {
-      auto s = detail::local_surfaces(policy, *tree_, *points_, options.neighbours, options.gicp_epsilon);
+      spatial::KnnResult<float> nn;
+      auto s = detail::local_surfaces(policy, *tree_, *points_, options.neighbours, options.gicp_epsilon, &nn);
       normals_ = std::move(s.normals);
       cov_ = std::move(s.gicp_cov);
+      graph_ = detail::make_neighbour_graph(*tree_, *points_, nn);
     }
   }
   /// Sequential construction.
@@ -150,6 +169,9 @@ public:
   /// GICP covariances U diag(1, 1, ε) Uᵀ; empty without surfaces.
   const std::vector<Eigen::Matrix3d>& covariances() const { return cov_; }
   const IcpTargetOptions& options() const { return options_; }
+  /// The kNN graph of the target (with surfaces; empty otherwise), for warm-started
+  /// nearest-neighbour queries (detail/warm_nearest.hpp).
+  const detail::NeighbourGraph& graph() const { return graph_; }
 
 private:
   IcpTargetOptions options_;
@@ -158,6 +180,7 @@ private:
   std::unique_ptr<Tree> tree_;
   std::vector<Eigen::Vector3d> normals_;
   std::vector<Eigen::Matrix3d> cov_;
+  detail::NeighbourGraph graph_;
 };
 
 namespace detail {
@@ -222,11 +245,56 @@ RegistrationResult run_icp(const Policy& policy, CentredPoints src, const IcpTar
 
   RegistrationResult r;
   Eigen::Isometry3d T = centre_transform(T_init, src.centre, target.centre());
+  // exact nearest neighbours, warm-started on the target's kNN graph from the previous
+  // query of each source point (made at the pose Tq); the answers are the tree's
+  const bool warm = !target.graph().empty();
+  WarmState ws(warm ? S.size() : 0);
+  Eigen::Isometry3d Tq = T;
+  // a point's motion since Tq: |p − E p| ≤ θ_E |p| + |t_E| with E = Tq T⁻¹
+  double motion_a = 0.0, motion_b = 0.0;
+  auto begin_pass = [&] {
+    const Eigen::Isometry3d E = Tq * T.inverse();
+    const Eigen::Matrix3d& RE = E.linear();  // angle from atan2: accurate for tiny rotations too
+    const Eigen::Vector3d v(RE(2, 1) - RE(1, 2), RE(0, 2) - RE(2, 0), RE(1, 0) - RE(0, 1));
+    motion_a = std::atan2(0.5 * v.norm(), 0.5 * (RE.trace() - 1.0)) * (1.0 + 1e-9) + 1e-12;
+    motion_b = E.translation().norm() * (1.0 + 1e-9);
+  };
+  auto nearest = [&](std::size_t i, const Eigen::Vector3d& p, float d2max, std::uint32_t& j) {
+    if (!warm) return nearest_within(target, p, d2max, j);
+    return warm_nearest_within(target.tree(), target.graph(), ws, i, p, motion_a * p.norm() + motion_b, d2max, j);
+  };
   auto finish = [&](bool ok, std::string msg) {
     r.converged = ok;
     r.message = std::move(msg);
     r.T_target_source = uncentre_transform(T, src.centre, target.centre());
-    cloud_fitness(policy, S, target.points(), target.tree(), T, o.max_distance_m.back(), r);
+    const float d2_last = static_cast<float>(o.max_distance_m.back() * o.max_distance_m.back());
+    begin_pass();
+    struct Fit {
+      double d2 = 0.0;
+      std::size_t n = 0;
+    };
+    const Fit f = exec::parallel_reduce(
+        policy, S.size(), Fit{},
+        [&](std::size_t b, std::size_t e) {
+          Fit a;
+          for (std::size_t i = b; i < e; ++i) {
+            const Eigen::Vector3d p = T * S[i];
+            std::uint32_t j;
+            if (!nearest(i, p, d2_last, j)) continue;
+            a.d2 += (p - target.points()[j]).squaredNorm();
+            ++a.n;
+          }
+          return a;
+        },
+        [](Fit a, const Fit& b) {
+          a.d2 += b.d2;
+          a.n += b.n;
+          return a;
+        },
+        1024);
+    r.correspondences = f.n;
+    r.fitness = static_cast<double>(f.n) / static_cast<double>(S.size());
+    r.rmse_m = f.n ? std::sqrt(f.d2 / static_cast<double>(f.n)) : 0.0;
     return r;
   };
   const std::size_t total = o.max_distance_m.size() * static_cast<std::size_t>(o.max_iterations);
@@ -263,19 +331,21 @@ RegistrationResult run_icp(const Policy& policy, CentredPoints src, const IcpTar
         // pairs in source order (deterministic), then the weighted closed-form fit
         std::vector<Eigen::Vector3d> ps(S.size()), pt(S.size());
         std::vector<double> w(S.size(), -1.0);
+        begin_pass();
         exec::parallel_for(
             policy, S.size(),
             [&](std::size_t b, std::size_t e) {
               for (std::size_t i = b; i < e; ++i) {
                 const Eigen::Vector3d p = T * S[i];
                 std::uint32_t j;
-                if (!nearest_within(target, p, d2_max, j)) continue;
+                if (!nearest(i, p, d2_max, j)) continue;
                 ps[i] = p;
                 pt[i] = TP[j];
                 w[i] = o.kernel.weight((p - TP[j]).norm());
               }
             },
             1024);
+        Tq = T;
         std::vector<Eigen::Vector3d> cs, ct;
         std::vector<double> cw;
         double cost = 0.0, d2 = 0.0;
@@ -305,16 +375,15 @@ RegistrationResult run_icp(const Policy& policy, CentredPoints src, const IcpTar
           return finish(false, cat("the point-to-point step failed at iteration ", it_total, ": ", e.what()));
         }
       } else {
-        const IcpSums sums = exec::parallel_reduce(
+        begin_pass();
+        IcpSums sums = exec::parallel_reduce(
             policy, S.size(), IcpSums{},
             [&](std::size_t b, std::size_t e) {
               IcpSums a;
-              Eigen::Matrix<double, 3, 6> J;
-              J.rightCols<3>().setIdentity();
               for (std::size_t i = b; i < e; ++i) {
                 const Eigen::Vector3d p = T * S[i];
                 std::uint32_t j;
-                if (!nearest_within(target, p, d2_max, j)) continue;
+                if (!nearest(i, p, d2_max, j)) continue;
                 const Eigen::Vector3d d = p - TP[j];
                 if (o.method == IcpMethod::point_to_plane) {
                   const Eigen::Vector3d& n = TN[j];
@@ -328,16 +397,22 @@ RegistrationResult run_icp(const Policy& policy, CentredPoints src, const IcpTar
                   a.g.noalias() += (w * res) * Jr;
                   a.cost += o.kernel.cost(res);
                 } else {
-                  const Eigen::Matrix3d C = TC[j] + R * src_cov[i] * R.transpose();
+                  Eigen::Matrix3d C = TC[j];
+                  C.noalias() += R * src_cov[i] * R.transpose();
                   const Eigen::Matrix3d M = C.inverse();
                   const Eigen::Vector3d Md = M * d;
                   const double m2 = d.dot(Md);
                   const double res = std::sqrt(std::max(0.0, 2.0 * eps * m2));
                   const double w = o.kernel.weight(res);
-                  J.leftCols<3>() = -lie::hat(p);  // ∂(exp(ω)p + τ)/∂ω = −p^
-                  const Eigen::Matrix<double, 3, 6> MJ = M * J;
-                  a.H.noalias() += w * (J.transpose() * MJ);
-                  a.g.noalias() += w * (J.transpose() * Md);
+                  // J = [−p^, I] (∂(exp(ω)p + τ)/∂(ω, τ)); JᵀMJ = [[−p^Mp^, p^M], [−Mp^, M]],
+                  // Jᵀ M d = [p × Md, Md]; the lower-left block is filled after the sum
+                  const Eigen::Matrix3d P = lie::hat(p);
+                  const Eigen::Matrix3d PM = P * M;
+                  a.H.topLeftCorner<3, 3>().noalias() -= w * (PM * P);
+                  a.H.topRightCorner<3, 3>().noalias() += w * PM;
+                  a.H.bottomRightCorner<3, 3>().noalias() += w * M;
+                  a.g.head<3>().noalias() += w * p.cross(Md);
+                  a.g.tail<3>().noalias() += w * Md;
                   a.cost += o.kernel.cost(res);
                 }
                 a.d2 += d.squaredNorm();
@@ -346,6 +421,9 @@ RegistrationResult run_icp(const Policy& policy, CentredPoints src, const IcpTar
               return a;
             },
             [](IcpSums a, const IcpSums& b) { return a += b; }, 1024);
+        Tq = T;
+        if (o.method == IcpMethod::plane_to_plane)
+          sums.H.bottomLeftCorner<3, 3>() = sums.H.topRightCorner<3, 3>().transpose();
         rec.correspondences = sums.n;
         if (sums.n < min_pairs) {
           r.history.push_back(rec);
@@ -374,16 +452,31 @@ RegistrationResult run_icp(const Policy& policy, CentredPoints src, const IcpTar
       const Eigen::Isometry3d step = T_next * T.inverse();
       rec.step_translation_m = step.translation().norm();
       rec.step_rotation_rad = rotation_angle(step.linear());
+      double motion = 0.0;  // largest motion of a source point in this update, m
+      if (o.point_motion_test)
+        motion = exec::parallel_reduce(
+            policy, S.size(), 0.0,
+            [&](std::size_t b, std::size_t e) {
+              double m = 0.0;
+              for (std::size_t i = b; i < e; ++i) m = std::max(m, (T_next * S[i] - T * S[i]).squaredNorm());
+              return m;
+            },
+            [](double a, double b) { return std::max(a, b); }, 4096);
+      motion = std::sqrt(motion);
       T = T_next;
       r.history.push_back(rec);
       progress.step();
-      const bool small_step = rec.step_translation_m < o.translation_epsilon_m && rec.step_rotation_rad < o.rotation_epsilon_rad;
+      const bool small_step = o.point_motion_test ? motion < o.translation_epsilon_m
+                                                  : rec.step_translation_m < o.translation_epsilon_m &&
+                                                        rec.step_rotation_rad < o.rotation_epsilon_rad;
       const bool flat_cost = prev_cost >= 0.0 && o.relative_cost_epsilon > 0.0 &&
                              std::abs(prev_cost - rec.cost) <= o.relative_cost_epsilon * std::max(prev_cost, 1e-300);
       prev_cost = rec.cost;
       if (small_step || flat_cost) {
         converged = true;
-        why = small_step ? "transform change below tolerance" : "relative cost change below tolerance";
+        why = !small_step              ? "relative cost change below tolerance"
+              : o.point_motion_test ? "largest point motion below tolerance"
+                                    : "transform change below tolerance";
         break;
       }
     }

@@ -22,6 +22,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace sylva::registration::detail {
@@ -86,16 +87,18 @@ struct LocalSurfaces {
 
 /// Covariances of the k nearest neighbours (self included) of every tree point, turned
 /// into normals and GICP covariances. Deterministic for any thread count.
+/// With `keep_graph`, the kNN answer (with squared distances) is moved there.
 template <class Policy>
-LocalSurfaces local_surfaces(const Policy& policy, const Tree& tree, const Points& pts, int k, double epsilon) {
+LocalSurfaces local_surfaces(const Policy& policy, const Tree& tree, const Points& pts, int k, double epsilon,
+                             spatial::KnnResult<float>* keep_graph = nullptr) {
   LocalSurfaces s;
   const std::size_t n = pts.size();
   s.normals.assign(n, Eigen::Vector3d::Zero());
   s.gicp_cov.assign(n, Eigen::Matrix3d::Identity());
   if (n == 0) return s;
   spatial::KnnAllOptions ko;
-  ko.distances = false;
-  const auto nn = spatial::knn_all(policy, tree, static_cast<std::size_t>(std::max(1, k)), ko);
+  ko.distances = keep_graph != nullptr;
+  auto nn = spatial::knn_all(policy, tree, static_cast<std::size_t>(std::max(1, k)), ko);
   exec::parallel_for(
       policy, n,
       [&](std::size_t b, std::size_t e) {
@@ -120,6 +123,7 @@ LocalSurfaces local_surfaces(const Policy& policy, const Tree& tree, const Point
         }
       },
       512);
+  if (keep_graph) *keep_graph = std::move(nn);
   return s;
 }
 
