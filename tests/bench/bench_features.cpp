@@ -8,7 +8,8 @@
 //   bench_features svm-data OUT.libsvm N SEED       writes a 3-class data set in libsvm format
 //   bench_features svm TRAIN.libsvm C GAMMA MODEL_OUT    trains like `svm-train -c C -g GAMMA`
 //
-// Prints one JSON line: impl, threads, seconds (best of REPEAT), peak_mb (VmHWM).
+// Prints one JSON line: impl, threads, seconds and cpu_seconds (all threads; best of
+// REPEAT), peak_mb (VmHWM).
 #include "sylva/features/compute_features.hpp"
 
 #include <chrono>
@@ -17,6 +18,7 @@
 #include <fstream>
 #include <string>
 #include <sys/resource.h>
+#include <time.h>
 #include <vector>
 
 #include "sylva/classify/svm_libsvm.hpp"
@@ -29,6 +31,11 @@ double peak_mb() {
   struct rusage ru;
   getrusage(RUSAGE_SELF, &ru);
   return ru.ru_maxrss / 1024.0;
+}
+double cpu_now() {  // CPU seconds of all threads of the process
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 double now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -55,11 +62,11 @@ int bench_features(int argc, char** argv) {
   in.read(reinterpret_cast<char*>(pts.data()), static_cast<std::streamsize>(pts.size() * 24));
   sylva::features::FeatureOptions opt;
   opt.neighbourhood = sylva::features::Neighbourhood::knn(k);
-  double best = 1e300, checksum = 0;
+  double best = 1e300, best_cpu = 1e300, checksum = 0;
   std::size_t columns = 0;
   std::vector<float> out;
   for (int r = 0; r < repeat; ++r) {
-    const double t0 = now();
+    const double t0 = now(), c0 = cpu_now();
     if (mode == "full") {
       const auto t = sylva::features::compute_features(sylva::exec::par{threads}, pts, opt);
       columns = t.columns();
@@ -73,10 +80,11 @@ int bench_features(int argc, char** argv) {
       checksum = out[out.size() / 2];
     }
     best = std::min(best, now() - t0);
+    best_cpu = std::min(best_cpu, cpu_now() - c0);
   }
-  std::printf("{\"impl\": \"sylva-%s\", \"threads\": %u, \"k\": %zu, \"points\": %zu, \"seconds\": %.4f, \"peak_mb\": %.1f, "
+  std::printf("{\"impl\": \"sylva-%s\", \"threads\": %u, \"k\": %zu, \"points\": %zu, \"seconds\": %.4f, \"cpu_seconds\": %.4f, \"peak_mb\": %.1f, "
               "\"features\": %zu, \"checksum\": %.6g}\n",
-              mode.c_str(), threads, k, pts.size(), best, peak_mb(), columns, checksum);
+              mode.c_str(), threads, k, pts.size(), best, best_cpu, peak_mb(), columns, checksum);
   return 0;
 }
 /// 3 classes x 8 features, Gaussian, overlapping (about 10 % Bayes error), already in

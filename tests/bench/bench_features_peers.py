@@ -64,37 +64,41 @@ def run(peer, path, k, threads, repeat):
     xyz = np.fromfile(path, dtype=np.float64).reshape(-1, 3)
     xyz = xyz - xyz.min(axis=0)  # local frame: float peers would lose cm at UTM size
     best = float("inf")
+    best_cpu = float("inf")
     if peer == "pgeof":
         import pgeof
         x32 = np.ascontiguousarray(xyz, dtype=np.float32)
         for _ in range(repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             nn, _ = pgeof.knn_search(x32, x32, k)
             nn_ptr = np.arange(0, (len(x32) + 1) * k, k, dtype=np.uint32)
             f = pgeof.compute_features(x32, nn.ravel().astype(np.uint32, copy=False), nn_ptr)
             best = min(best, time.perf_counter() - t0)
+            best_cpu = min(best_cpu, time.process_time() - c0)
         extra = {"features": int(f.shape[1])}
     elif peer == "small_gicp":
         import small_gicp
         cloud = small_gicp.PointCloud(xyz)
         for _ in range(repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             tree = small_gicp.KdTree(cloud, num_threads=threads)
             small_gicp.estimate_covariances(cloud, tree, num_neighbors=k, num_threads=threads)
             best = min(best, time.perf_counter() - t0)
+            best_cpu = min(best_cpu, time.process_time() - c0)
         extra = {"features": "covariance"}
     elif peer == "open3d":
         import open3d as o3d
         pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(xyz))
         for _ in range(repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             pcd.estimate_covariances(o3d.geometry.KDTreeSearchParamKNN(knn=k))
             best = min(best, time.perf_counter() - t0)
+            best_cpu = min(best_cpu, time.process_time() - c0)
         extra = {"features": "covariance"}
     else:
         sys.exit(f"unknown peer {peer}")
     print(json.dumps({"impl": peer, "threads": threads, "k": k, "points": len(xyz), "seconds": best,
-                      "peak_mb": peak_mb(), **extra}))
+                      "cpu_seconds": best_cpu, "peak_mb": peak_mb(), **extra}))
 
 
 if __name__ == "__main__":
