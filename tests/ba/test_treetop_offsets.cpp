@@ -409,6 +409,10 @@ TEST_CASE("tree-top criterion (issue 9), leaf-on preset: GNSS sigma 2 m, tie sig
   // positions, but whose grid top jumped 0.5 m because a rigid shift of a few cm moves
   // the maximum to another 1 m cell (see "tree_top_offsets: a rigid shift of the tie
   // cloud moves its tops with it").
+  // Spread over seeds 8, 9, 10 (SYLVA_TT_SEED; not asserted): max -65/-79/-73 % leaf-on,
+  // -68/-75/-72 % leaf-off, mean -82..-88 %; the grid measure gave leaf-off max -22/-17/-48 %
+  // with floors of 2.0/1.6/1.2 m. There the block before adjustment is off 1.4-1.8 m and
+  // only 11-18 of its tops pair within the 2.5 m radius (this seed: 23 and 26).
   check_criterion(run_criterion("leaf-on", 2.0, 0.8, 6.0, 0.0009));
 }
 
