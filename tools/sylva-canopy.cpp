@@ -1,6 +1,7 @@
 // sylva-tool-requires: cgal
 // sylva-canopy: keep the canopy surface and exposed ground (TIN densification on z -> -z).
 #include "common/cli.hpp"
+#include "common/tin_filter_run.hpp"
 
 #include "sylva/filter/tin_densify.hpp"
 #include "sylva/filter/tin_densify_stream.hpp"
@@ -25,7 +26,9 @@ const char* usage =
     "options (defaults: the forest set, TinDensifyOptions::canopy()):\n"
     "  --angle DEG        max angle while densifying, degrees (80)\n"
     "  --distance M       max distance while densifying, m (1)\n"
-    "  --keep-distance M  a kept point lies within this of the surface, m (0.2)\n"
+    "  --keep-distance M  a kept point lies at most this far below the surface, m (0.6,\n"
+    "                     measured vertically; with --perpendicular at right angles)\n"
+    "  --perpendicular    measure --keep-distance at right angles to the TIN facet\n"
     "  --seed-cell M      seed cell, m (10)\n"
     "  --thin M           candidate thinning cell, m (0.25)\n"
     "  --tile M           process in tiles of M m, streamed from a LAS file\n"
@@ -34,29 +37,23 @@ const char* usage =
     "  --json FILE        report: point_count, kept_count, tiles, seconds\n"
     "  --threads N, --quiet, --help\n";
 
-bool is_las(const std::string& p) {
-  const auto dot = p.rfind('.');
-  std::string e = dot == std::string::npos ? "" : p.substr(dot + 1);
-  for (auto& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return e == "las";
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   return sylva::cli::run("sylva-canopy", usage, [&]() -> int {
-    sylva::cli::Args args(argc, argv, {});
+    sylva::cli::Args args(argc, argv, {"perpendicular"});
     if (args.help()) {
       std::fputs(usage, stdout);
       return 0;
     }
-    args.allow({"angle", "distance", "keep-distance", "seed-cell", "thin", "tile", "buffer", "label"});
+    args.allow({"angle", "distance", "keep-distance", "perpendicular", "seed-cell", "thin", "tile", "buffer", "label"});
     if (args.positional().size() != 2) throw sylva::cli::UsageError("expected IN and OUT files");
     const std::string in = args.positional()[0], out = args.positional()[1];
     auto o = sylva::filter::TinDensifyOptions::canopy();
     o.max_angle_deg = args.number("angle", o.max_angle_deg);
     o.max_distance_m = args.number("distance", o.max_distance_m);
     o.label_distance_m = args.number("keep-distance", o.label_distance_m);
+    if (args.has("perpendicular")) o.label_vertical = false;
     o.seed_cell_m = args.number("seed-cell", o.seed_cell_m);
     o.thin_cell_m = args.number("thin", o.thin_cell_m);
     o.tile_size_m = args.number("tile", 0.0);
@@ -67,7 +64,6 @@ int main(int argc, char** argv) {
     sylva::StderrProgress progress("sylva-canopy", args.quiet());
     o.progress = progress.fn();
     const auto t0 = std::chrono::steady_clock::now();
-    std::size_t n = 0, kept = 0, tiles = 1;
     auto apply = [&](sylva::PointCloud& c, const std::uint8_t* keep) -> sylva::PointCloud {
       if (label >= 0) {
         auto& cls = c.add<std::uint8_t>(sylva::attr::classification);
@@ -80,41 +76,14 @@ int main(int argc, char** argv) {
         if (keep[i]) idx.push_back(i);
       return c.select(idx);
     };
-    if (o.tile_size_m > 0.0 && is_las(in) && is_las(out)) {
-      const auto r = sylva::filter::tin_densify_las(policy, in, o);
-      n = r.points;
-      kept = r.surface_count;
-      tiles = r.tile_count;
-      sylva::io::LasReader reader(in);
-      sylva::PointCloud chunk;
-      std::unique_ptr<sylva::io::LasWriter> writer;
-      std::size_t at = 0;
-      while (reader.read(chunk, std::size_t{1} << 20)) {
-        const std::size_t size = chunk.size();
-        sylva::PointCloud part = apply(chunk, r.surface.data() + at);
-        at += size;
-        if (!writer) writer = std::make_unique<sylva::io::LasWriter>(out, part);
-        writer->write(part);
-      }
-      if (writer)
-        writer->close();
-      else
-        sylva::io::write(out, sylva::io::read(in));  // an empty input gives an empty output
-    } else {
-      sylva::PointCloud cloud = sylva::io::read(in);
-      const auto r = sylva::filter::tin_densify(policy, cloud, o);
-      n = cloud.size();
-      kept = r.surface_count;
-      tiles = r.tile_count;
-      sylva::io::write(out, apply(cloud, r.surface.data()));
-    }
+    const auto run = sylva::cli::run_tin_filter(policy, in, out, o, apply);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    progress.message("sylva-canopy: kept " + std::to_string(kept) + " of " + std::to_string(n) + " points");
+    progress.message("sylva-canopy: kept " + std::to_string(run.surface) + " of " + std::to_string(run.points) + " points");
     if (args.has("json")) {
       sylva::report::Json j = sylva::report::Json::object();
-      j["point_count"] = static_cast<unsigned long>(n);
-      j["kept_count"] = static_cast<unsigned long>(kept);
-      j["tiles"] = static_cast<unsigned long>(tiles);
+      j["point_count"] = static_cast<unsigned long>(run.points);
+      j["kept_count"] = static_cast<unsigned long>(run.surface);
+      j["tiles"] = static_cast<unsigned long>(run.tiles);
       j["seconds"] = seconds;
       sylva::io::detail::write_text_file(args.get("json"), j.dump() + "\n");
     }

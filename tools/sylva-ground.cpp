@@ -1,6 +1,7 @@
 // sylva-tool-requires: cgal
 // sylva-ground: ground classification by progressive TIN densification (Axelsson 2000).
 #include "common/cli.hpp"
+#include "common/tin_filter_run.hpp"
 
 #include "sylva/filter/tin_densify.hpp"
 #include "sylva/filter/tin_densify_stream.hpp"
@@ -49,13 +50,6 @@ sylva::filter::TinDensifyOptions options_from(const sylva::cli::Args& a) {
   return o;
 }
 
-bool is_las(const std::string& p) {
-  const auto dot = p.rfind('.');
-  std::string e = dot == std::string::npos ? "" : p.substr(dot + 1);
-  for (auto& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return e == "las";
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -74,50 +68,20 @@ int main(int argc, char** argv) {
     sylva::StderrProgress progress("sylva-ground", args.quiet());
     o.progress = progress.fn();
     const auto t0 = std::chrono::steady_clock::now();
-    std::size_t n = 0, ground = 0, seeds = 0, tiles = 1;
-    int iterations = 0;
-    if (o.tile_size_m > 0.0 && is_las(in) && is_las(out)) {
-      // streamed: labels from two passes over IN, then IN copied chunk by chunk
-      const auto r = sylva::filter::tin_densify_las(policy, in, o);
-      n = r.points;
-      ground = r.surface_count;
-      tiles = r.tile_count;
-      sylva::io::LasReader reader(in);
-      sylva::PointCloud chunk;
-      std::unique_ptr<sylva::io::LasWriter> writer;
-      std::size_t at = 0;
-      while (reader.read(chunk, std::size_t{1} << 20)) {
-        auto& cls = chunk.add<std::uint8_t>(sylva::attr::classification);
-        for (std::size_t i = 0; i < chunk.size(); ++i) cls[i] = r.surface[at + i] ? 2 : 1;
-        at += chunk.size();
-        if (!writer) writer = std::make_unique<sylva::io::LasWriter>(out, chunk);
-        writer->write(chunk);
-      }
-      if (writer)
-        writer->close();
-      else
-        sylva::io::write(out, sylva::io::read(in));  // an empty input gives an empty output
-    } else {
-      sylva::PointCloud cloud = sylva::io::read(in);
-      const auto r = sylva::filter::tin_densify(policy, cloud, o);
-      auto& cls = cloud.add<std::uint8_t>(sylva::attr::classification);
-      for (std::size_t i = 0; i < cloud.size(); ++i) cls[i] = r.surface[i] ? 2 : 1;
-      sylva::io::write(out, cloud);
-      n = cloud.size();
-      ground = r.surface_count;
-      seeds = r.seed_count;
-      iterations = r.iterations;
-      tiles = r.tile_count;
-    }
+    const auto run = sylva::cli::run_tin_filter(policy, in, out, o, [](sylva::PointCloud& c, const std::uint8_t* surface) {
+      auto& cls = c.add<std::uint8_t>(sylva::attr::classification);
+      for (std::size_t i = 0; i < c.size(); ++i) cls[i] = surface[i] ? 2 : 1;
+      return std::move(c);
+    });
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    progress.message("sylva-ground: " + std::to_string(ground) + " of " + std::to_string(n) + " points are ground");
+    progress.message("sylva-ground: " + std::to_string(run.surface) + " of " + std::to_string(run.points) + " points are ground");
     if (args.has("json")) {
       sylva::report::Json j = sylva::report::Json::object();
-      j["point_count"] = static_cast<unsigned long>(n);
-      j["ground_count"] = static_cast<unsigned long>(ground);
-      j["seeds"] = static_cast<unsigned long>(seeds);
-      j["iterations"] = iterations;
-      j["tiles"] = static_cast<unsigned long>(tiles);
+      j["point_count"] = static_cast<unsigned long>(run.points);
+      j["ground_count"] = static_cast<unsigned long>(run.surface);
+      j["seeds"] = static_cast<unsigned long>(run.seeds);
+      j["iterations"] = run.iterations;
+      j["tiles"] = static_cast<unsigned long>(run.tiles);
       j["seconds"] = seconds;
       sylva::io::detail::write_text_file(args.get("json"), j.dump() + "\n");
     }

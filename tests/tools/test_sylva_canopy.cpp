@@ -68,6 +68,19 @@ TEST_CASE("sylva-canopy: keeps a subsequence of the points with attributes intac
   MESSAGE("sylva-canopy: kept " << b.size() << " of " << a.size() << ", " << 100.0 * surface_or_ground / b.size()
                                 << " % of them canopy surface or ground");
   CHECK(surface_or_ground > 0.75 * b.size());
+  // --perpendicular (the labels of earlier releases) keeps more inner-crown points
+  const auto rp = run_command(tool("sylva-canopy") + " " + in + " " + tmp("kept_perp.las") +
+                              " --quiet --perpendicular --keep-distance 0.2");
+  REQUIRE_MESSAGE(rp.exit_code == 0, rp.output);
+  const PointCloud bp = sylva::io::read(tmp("kept_perp.las"));
+  auto inner_share = [](const PointCloud& c) {
+    std::size_t n = 0;
+    for (auto t : c.get<std::uint8_t>(sylva::sim::attr::truth_class)) n += t == static_cast<int>(sylva::sim::TruthClass::inner_crown);
+    return static_cast<double>(n) / static_cast<double>(c.size());
+  };
+  MESSAGE("inner-crown share of the kept points: vertical 0.6 m " << 100.0 * inner_share(b) << " %, perpendicular 0.2 m "
+                                                                 << 100.0 * inner_share(bp) << " %");
+  CHECK(inner_share(bp) > 1.2 * inner_share(b));
 }
 
 TEST_CASE("sylva-canopy --label writes every point; --tile streams and agrees") {

@@ -1124,6 +1124,63 @@ inline std::vector<unsigned char> las_header_bytes(const LasWriteConfig& C, cons
   return h;
 }
 
+/// Offset to the point data: the header plus the VLRs of `C`.
+/// @throws sylva::Error naming the file when the VLRs do not fit a LAS header.
+inline std::uint32_t las_offset_to_points(const LasWriteConfig& C) {
+  std::uint64_t pos = las_min_header_size(C.minor);
+  for (const auto& r : C.vlrs) pos += las_vlr_header_size + r.data.size();
+  if (pos > 0xFFFFFFFFull) fail(C.path, ": VLRs too large for a LAS header");
+  return static_cast<std::uint32_t>(pos);
+}
+
+/// Serialises the VLRs of `C` (headers and payloads, in order).
+inline std::vector<unsigned char> las_vlr_bytes(const LasWriteConfig& C) {
+  std::vector<unsigned char> out;
+  for (const auto& r : C.vlrs) {
+    SYLVA_ASSERT(r.data.size() <= 65535);
+    unsigned char v[las_vlr_header_size] = {};
+    store_fixed_string(v + 2, 16, r.user_id);
+    store_le<std::uint16_t>(v + 18, r.record_id);
+    store_le<std::uint16_t>(v + 20, static_cast<std::uint16_t>(r.data.size()));
+    store_fixed_string(v + 22, 32, r.description);
+    out.insert(out.end(), v, v + sizeof v);
+    out.insert(out.end(), r.data.begin(), r.data.end());
+  }
+  return out;
+}
+
+/// Serialises the EVLRs of `C` (headers and payloads, in order).
+inline std::vector<unsigned char> las_evlr_bytes(const LasWriteConfig& C) {
+  std::vector<unsigned char> out;
+  for (const auto& r : C.evlrs) {
+    unsigned char v[las_evlr_header_size] = {};
+    store_fixed_string(v + 2, 16, r.user_id);
+    store_le<std::uint16_t>(v + 18, r.record_id);
+    store_le<std::uint64_t>(v + 20, r.data.size());
+    store_fixed_string(v + 28, 32, r.description);
+    out.insert(out.end(), v, v + sizeof v);
+    out.insert(out.end(), r.data.begin(), r.data.end());
+  }
+  return out;
+}
+
+/// Checks that a chunk handed to a streaming writer has the schema's attributes
+/// with the schema's types. `who` names the writer in the message.
+/// @throws sylva::Error naming the file and the attribute.
+inline void las_check_chunk(const LasWriteConfig& C, const PointCloud& chunk, const char* who) {
+  const auto names = chunk.attribute_names();
+  for (const auto& s : C.schema)
+    if (std::find(names.begin(), names.end(), s) == names.end())
+      fail(C.path, ": ", who, " chunk lacks attribute '", s, "' of the schema");
+  for (const auto& s : names)
+    if (std::find(C.schema.begin(), C.schema.end(), s) == C.schema.end())
+      fail(C.path, ": ", who, " chunk has attribute '", s, "' that the schema did not have");
+  for (const auto& x : C.extras)
+    if (chunk.type_of(x.name) != x.raw_type)
+      fail(C.path, ": ", who, " chunk attribute '", x.name, "' is ", to_string(chunk.type_of(x.name)), ", the schema had ",
+           to_string(x.raw_type));
+}
+
 }  // namespace detail
 
 /// @brief Streaming LAS writer: points arrive in chunks; the file appears (atomic
@@ -1139,22 +1196,11 @@ public:
   /// @throws sylva::Error for options the cloud cannot be written with.
   LasWriter(const std::string& path, const PointCloud& schema, const LasWriteOptions& opts = {})
       : config_(detail::las_make_config(path, schema, opts)), file_(path) {
-    std::uint64_t pos = detail::las_min_header_size(config_.minor);
-    for (const auto& r : config_.vlrs) pos += detail::las_vlr_header_size + r.data.size();
-    if (pos > 0xFFFFFFFFull) fail(path, ": VLRs too large for a LAS header");
-    offset_to_points_ = static_cast<std::uint32_t>(pos);
+    offset_to_points_ = detail::las_offset_to_points(config_);
     const auto h = detail::las_header_bytes(config_, stats_, offset_to_points_, 0);
     put(h.data(), h.size());
-    for (const auto& r : config_.vlrs) {
-      SYLVA_ASSERT(r.data.size() <= 65535);
-      unsigned char v[detail::las_vlr_header_size] = {};
-      detail::store_fixed_string(v + 2, 16, r.user_id);
-      detail::store_le<std::uint16_t>(v + 18, r.record_id);
-      detail::store_le<std::uint16_t>(v + 20, static_cast<std::uint16_t>(r.data.size()));
-      detail::store_fixed_string(v + 22, 32, r.description);
-      put(v, sizeof v);
-      put(r.data.data(), r.data.size());
-    }
+    const auto v = detail::las_vlr_bytes(config_);
+    put(v.data(), v.size());
   }
   LasWriter(const LasWriter&) = delete;
   LasWriter& operator=(const LasWriter&) = delete;
@@ -1165,17 +1211,7 @@ public:
   /// @throws sylva::Error when a value does not fit the point format.
   void write(const PointCloud& chunk) {
     if (closed_) fail(config_.path, ": LasWriter::write after close()");
-    const auto names = chunk.attribute_names();
-    for (const auto& s : config_.schema)
-      if (std::find(names.begin(), names.end(), s) == names.end())
-        fail(config_.path, ": LasWriter chunk lacks attribute '", s, "' of the schema");
-    for (const auto& s : names)
-      if (std::find(config_.schema.begin(), config_.schema.end(), s) == config_.schema.end())
-        fail(config_.path, ": LasWriter chunk has attribute '", s, "' that the schema did not have");
-    for (const auto& x : config_.extras)
-      if (chunk.type_of(x.name) != x.raw_type)
-        fail(config_.path, ": LasWriter chunk attribute '", x.name, "' is ", to_string(chunk.type_of(x.name)),
-             ", the schema had ", to_string(x.raw_type));
+    detail::las_check_chunk(config_, chunk, "LasWriter");
     for (std::size_t first = 0; first < chunk.size(); first += detail::las_block_points) {
       const std::size_t n = std::min(detail::las_block_points, chunk.size() - first);
       buffer_.resize(n * config_.record_length);
@@ -1191,15 +1227,8 @@ public:
       fail(config_.path, ": ", stats_.count, " points need LAS 1.4 (version_minor 4)");
     const std::uint64_t evlr_offset =
         offset_to_points_ + stats_.count * static_cast<std::uint64_t>(config_.record_length);
-    for (const auto& r : config_.evlrs) {
-      unsigned char v[detail::las_evlr_header_size] = {};
-      detail::store_fixed_string(v + 2, 16, r.user_id);
-      detail::store_le<std::uint16_t>(v + 18, r.record_id);
-      detail::store_le<std::uint64_t>(v + 20, r.data.size());
-      detail::store_fixed_string(v + 28, 32, r.description);
-      put(v, sizeof v);
-      put(r.data.data(), r.data.size());
-    }
+    const auto ev = detail::las_evlr_bytes(config_);
+    put(ev.data(), ev.size());
     const auto h = detail::las_header_bytes(config_, stats_, offset_to_points_, evlr_offset);
     file_.stream().seekp(0);
     put(h.data(), h.size());

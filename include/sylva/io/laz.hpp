@@ -150,20 +150,10 @@ public:
     z.description = "sylva LAZ (LASzip compatible)";
     z.data = detail::laz_pointwise_vlr(config_.format, layout_.byte_count, chunk_size_);
     config_.vlrs.push_back(std::move(z));
-    std::uint64_t pos = detail::las_min_header_size(config_.minor);
-    for (const auto& r : config_.vlrs) pos += detail::las_vlr_header_size + r.data.size();
-    if (pos > 0xFFFFFFFFull) fail(path, ": VLRs too large for a LAS header");
-    offset_to_points_ = static_cast<std::uint32_t>(pos);
+    offset_to_points_ = detail::las_offset_to_points(config_);
     write_header(0);
-    for (const auto& r : config_.vlrs) {
-      unsigned char v[detail::las_vlr_header_size] = {};
-      detail::store_fixed_string(v + 2, 16, r.user_id);
-      detail::store_le<std::uint16_t>(v + 18, r.record_id);
-      detail::store_le<std::uint16_t>(v + 20, static_cast<std::uint16_t>(r.data.size()));
-      detail::store_fixed_string(v + 22, 32, r.description);
-      put(v, sizeof v);
-      put(r.data.data(), r.data.size());
-    }
+    const auto v = detail::las_vlr_bytes(config_);
+    put(v.data(), v.size());
     unsigned char table_offset[8] = {};
     put(table_offset, 8);
     written_ = offset_to_points_ + 8;
@@ -177,10 +167,7 @@ public:
   /// @throws sylva::Error when a value does not fit the point format.
   void write(const PointCloud& chunk) {
     if (closed_) fail(config_.path, ": LazWriter::write after close()");
-    const auto names = chunk.attribute_names();
-    for (const auto& s : config_.schema)
-      if (std::find(names.begin(), names.end(), s) == names.end())
-        fail(config_.path, ": LazWriter chunk lacks attribute '", s, "' of the schema");
+    detail::las_check_chunk(config_, chunk, "LazWriter");
     const std::size_t rec = config_.record_length;
     for (std::size_t first = 0; first < chunk.size();) {
       const std::size_t room = chunk_size_ - pending_count_;
@@ -205,15 +192,8 @@ public:
     put(table.data(), table.size());
     written_ += table.size();
     const std::uint64_t evlr_offset = written_;
-    for (const auto& r : config_.evlrs) {
-      unsigned char v[detail::las_evlr_header_size] = {};
-      detail::store_fixed_string(v + 2, 16, r.user_id);
-      detail::store_le<std::uint16_t>(v + 18, r.record_id);
-      detail::store_le<std::uint64_t>(v + 20, r.data.size());
-      detail::store_fixed_string(v + 28, 32, r.description);
-      put(v, sizeof v);
-      put(r.data.data(), r.data.size());
-    }
+    const auto ev = detail::las_evlr_bytes(config_);
+    put(ev.data(), ev.size());
     write_header(evlr_offset);
     file_.stream().seekp(offset_to_points_);
     unsigned char t[8];
