@@ -1,6 +1,7 @@
 // LAS reader/writer: real files against their READMEs and headers, lossless round
 // trips, streaming, UTM translation, attribute mapping and format selection.
 #include "sylva/io/las.hpp"
+#include "sylva/io/laz.hpp"
 
 #include <doctest/doctest.h>
 
@@ -14,6 +15,10 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "../support/error_of.hpp"
+
+using sylva::test::error_of;
 
 using sylva::PointCloud;
 using sylva::io::Las;
@@ -339,6 +344,22 @@ TEST_CASE("LAS: LasWriter in chunks writes the same file as Las::write") {
       w.write(c);
     }
     CHECK_FALSE(std::ifstream(p).good());
+  }
+  SUBCASE("LasWriter and LazWriter reject a chunk whose attributes differ from the schema") {
+    PointCloud schema(2);
+    schema.add<float>("reflectance");
+    PointCloud extra = schema;
+    extra.add<std::uint16_t>(sylva::attr::intensity);
+    PointCloud retyped(2);
+    retyped.add<double>("reflectance");
+    PointCloud missing(2);
+    const std::string las = tmp_path("schema.las"), laz = tmp_path("schema.laz");
+    LasWriter w(las, schema);
+    sylva::io::LazWriter z(laz, schema);
+    CHECK(error_of([&] { w.write(extra); }) == las + ": LasWriter chunk has attribute 'intensity' that the schema did not have");
+    CHECK(error_of([&] { z.write(extra); }) == laz + ": LazWriter chunk has attribute 'intensity' that the schema did not have");
+    CHECK(error_of([&] { z.write(retyped); }) == laz + ": LazWriter chunk attribute 'reflectance' is float64, the schema had float32");
+    CHECK(error_of([&] { w.write(missing); }) == las + ": LasWriter chunk lacks attribute 'reflectance' of the schema");
   }
 }
 
