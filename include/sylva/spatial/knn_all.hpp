@@ -8,6 +8,14 @@
 /// thread count. Queries run in a spatially coherent order (the tree's leaf order for
 /// its own points, Morton order for another range) for cache locality, and each
 /// worker reuses its buffers (no allocation per query).
+///
+/// Self queries (the tree's own points, float trees, k <= 128) are answered by a
+/// uniform grid over the tree's packed points (detail/grid_knn.hpp): cell by cell, the
+/// points of the 3×3×3 block around a cell are gathered once and each query of the
+/// cell keeps the k smallest of its distances to them — exact when its k-th distance
+/// is below its distance to the block's boundary, which is checked; the few other
+/// queries (about 1 % on a forest cloud) and far outliers go to the tree. Same metric,
+/// same ties, hence the same rows as the tree alone; about 1.5× faster at k = 20.
 
 #include "sylva/core/error.hpp"
 #include "sylva/core/exec.hpp"

@@ -7,10 +7,15 @@
 /// The points are counting-sorted into the cells of a dense grid (cell edge h chosen
 /// from the measured occupancy so that a non-empty cell holds about `target` points),
 /// cells in (y, x, z) order with z fastest, coordinates stored as contiguous x, y, z
-/// arrays in that order. A query scans its own cell, then rings of cells at Chebyshev
-/// distance 1, 2, ... around it; a cell is skipped when the lower bound of its
-/// distance to the query exceeds the current k-th distance, and the search stops when
-/// the next ring's lower bound does. Distances are (dx² + dy²) + dz² in Scalar from the
+/// arrays in that order. knn_range (the fast path) takes the queries cell by cell: the
+/// points of the 3×3×3 block of cells around the cell are gathered once, and each query
+/// keeps every block point within a threshold (a guess from the previous query's k-th
+/// distance, grown while fewer than k points pass, never above the query's distance to
+/// the block's boundary; cells whose lower bound exceeds it are skipped), then the k
+/// smallest of those. knn_slot (the general path) scans the query's own cell, then
+/// rings of cells at Chebyshev distance 1, 2, ...; a cell is skipped when the lower
+/// bound of its distance to the query exceeds the current k-th distance, and the search
+/// stops when the next ring's lower bound does. Distances are (dx² + dy²) + dz² in Scalar from the
 /// same packed coordinates and the list keeps the k smallest by (squared distance, id)
 /// — exactly KdTree's metric and tie rule, so the answer equals the tree's (and the
 /// brute force's). All bounds are made conservative by a relative margin far above
@@ -46,7 +51,8 @@ class GridKnn {
 public:
   /// @param xyz packed points x0,y0,z0,... (n of them)
   /// @param ids id of point j (tie rule and output), or nullptr for ids = j
-  /// @param k the k the grid is tuned for (cells of about max(4, k/2) points)
+  /// @param k the k the grid is tuned for (non-empty cells of about max(4, 0.8 k) points:
+  ///        measured best for k = 20 on a forest cloud, 1 % of queries left to the tree)
   GridKnn(const Scalar* xyz, const std::uint32_t* ids, std::size_t n, std::size_t k, double occupancy = 0) : n_(n) {
     if (n < 64) return;  // not worth it: the tree answers
     double lo[3], hi[3];
@@ -58,7 +64,7 @@ public:
         hi[d] = v > hi[d] ? v : hi[d];
       }
     for (int d = 0; d < 3; ++d) hi_[d] = hi[d];
-    const double target = occupancy > 0 ? occupancy : std::max(4.0, 0.5 * static_cast<double>(k));
+    const double target = occupancy > 0 ? occupancy : std::max(4.0, 0.8 * static_cast<double>(k));
     const double cap = 2.0 * static_cast<double>(n) + 4096.0;  // most cells of the dense grid
     std::vector<std::uint32_t> cell(n);
     auto cells_for = [&](double h) {
@@ -427,16 +433,26 @@ private:
         }
       }
   }
-  /// Sorts the k smallest of keys[0, n) into keys[0, k).
+  /// Sorts the k smallest of keys[0, n) into keys[0, k) (keys are distinct).
   static void select_k(std::uint64_t* keys, std::size_t n, std::size_t k) {
     if (n > 2 * k + 16) {
       std::nth_element(keys, keys + (k - 1), keys + n);
       n = k;
     }
-    // insertion sort of the (few) candidates, then the first k are the answer
-    for (std::size_t i = 1; i < n; ++i) {
+    // insertion sort of the first k, then each later key replaces the k-th if smaller
+    for (std::size_t i = 1; i < k; ++i) {
       const std::uint64_t v = keys[i];
       std::size_t j = i;
+      while (j > 0 && keys[j - 1] > v) {
+        keys[j] = keys[j - 1];
+        --j;
+      }
+      keys[j] = v;
+    }
+    for (std::size_t i = k; i < n; ++i) {
+      const std::uint64_t v = keys[i];
+      if (v >= keys[k - 1]) continue;
+      std::size_t j = k - 1;
       while (j > 0 && keys[j - 1] > v) {
         keys[j] = keys[j - 1];
         --j;
