@@ -2,7 +2,7 @@
 // bench_ba: hybrid bundle adjustment timing on simulated leaf-on blocks of growing size.
 // Usage: bench_ba [PHOTOS...] [--outer N] [--tie-density D] [--mean-views M]
 //                 [--warm-its K] [--align-its A] [--iterative-above P] [--threads T]
-//                 [--autodiff] [--max-cg C] [--implicit-schur]
+//                 [--autodiff] [--max-cg C] [--implicit-schur] [--eta E]
 //   default sizes 500 1000 2000; per size: simulate the block (photos ~ PHOTOS; tie
 //   points with mean track length M, 0 = every photo that sees them), a LiDAR canopy
 //   surface (scene surface sampled every 0.5 m), then plain BA (the initial alignment,
@@ -14,8 +14,12 @@
 //   (load-independent: on an idle 2-core machine wall ~ cpu / 2 .. cpu).
 //   --autodiff: the autodiff ReprojectionError instead of the analytic Jacobian;
 //   --max-cg C: conjugate-gradient iterations per LM step (ITERATIVE_SCHUR);
-//   --implicit-schur: ITERATIVE_SCHUR applies S through the Jacobian (default: explicit S).
+//   --implicit-schur: ITERATIVE_SCHUR applies S through the Jacobian (default: explicit S);
+//   --eta E: CG accuracy per LM step (Ceres' eta).
 //   stderr: per solve, Ceres' time split (preprocess / residuals / Jacobians / linear solver).
+//   r_warm: CPU per LM iteration of a warm outer iteration (association + solve +
+//   statistics) over that of a plain BA of the same block with the same LM budget, run
+//   after the hybrid iterations (the goal's "1.3x a plain bundle adjustment").
 #include "sylva/ba/ba.hpp"
 #include "sylva/sim/dataset.hpp"
 #include "sylva/sim/photogrammetry.hpp"
@@ -55,6 +59,7 @@ int main(int argc, char** argv) {
   double tie_density = 0.5, mean_views = 0.0;
   bool autodiff = false, implicit_schur = false;
   int max_cg = ba::HybridAdjustmentOptions{}.max_linear_solver_iterations;
+  double eta = ba::HybridAdjustmentOptions{}.iterative_eta;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--outer" && i + 1 < argc) outer = std::atoi(argv[++i]);
@@ -66,15 +71,16 @@ int main(int argc, char** argv) {
     else if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
     else if (a == "--autodiff") autodiff = true;
     else if (a == "--implicit-schur") implicit_schur = true;
+    else if (a == "--eta" && i + 1 < argc) eta = std::atof(argv[++i]);
     else if (a == "--max-cg" && i + 1 < argc) max_cg = std::atoi(argv[++i]);
     else sizes.push_back(std::atoi(a.c_str()));
   }
   if (sizes.empty()) sizes = {500, 1000, 2000};
-  std::printf("# outer %d, tie density %.2f /m2, mean views %.1f, warm LM its %d, align LM its <= %d, ITERATIVE_SCHUR above %d photos (max CG %d, %s S), %d threads, %s Jacobian\n",
-              outer, tie_density, mean_views, warm_its, align_its, iterative_above, max_cg, implicit_schur ? "implicit" : "explicit", threads, autodiff ? "autodiff" : "analytic");
-  std::printf("%6s %8s %9s %8s %6s %7s %5s %7s %7s %5s %8s %8s %6s %6s %8s %6s %6s %5s %7s %7s %6s\n", "photos", "tie_pts", "obs", "lidar", "sim_s",
+  std::printf("# outer %d, tie density %.2f /m2, mean views %.1f, warm LM its %d, align LM its <= %d, ITERATIVE_SCHUR above %d photos (max CG %d, %s S, eta %g), %d threads, %s Jacobian\n",
+              outer, tie_density, mean_views, warm_its, align_its, iterative_above, max_cg, implicit_schur ? "implicit" : "explicit", eta, threads, autodiff ? "autodiff" : "analytic");
+  std::printf("%6s %8s %9s %8s %6s %7s %5s %7s %7s %5s %8s %8s %6s %6s %8s %6s %6s %5s %7s %7s %6s %6s\n", "photos", "tie_pts", "obs", "lidar", "sim_s",
               "align_s", "a_its", "outer_s", "assoc_s", "h_its", "plain/it", "hyb/it", "ratio", "settle", "total_s", "x20_s", "rssGB",
-              "load", "cpu_s", "cpu20_s", "r_cpu");
+              "load", "cpu_s", "cpu20_s", "r_cpu", "r_warm");
   for (int want : sizes) {
     // photos ~ (L + 120)(L + 90) / (18 * 13.5) for the preset's flight plan over an L x L area
     const double L = 0.5 * (-210.0 + std::sqrt(210.0 * 210.0 - 4.0 * (10800.0 - 243.0 * want)));
@@ -110,6 +116,7 @@ int main(int argc, char** argv) {
     o.analytic_jacobian = !autodiff;
     o.max_linear_solver_iterations = max_cg;
     o.explicit_schur_complement = !implicit_schur;
+    o.iterative_eta = eta;
     const auto tr = std::chrono::steady_clock::now();
     ba::HybridAdjustment h(block, o);
     h.set_lidar(lidar);
@@ -129,6 +136,27 @@ int main(int argc, char** argv) {
     for (const auto& it : r.history) cpu_outer += it.cpu_seconds, cpu_warm += it.iteration > 1 ? it.cpu_seconds : 0.0;
     cpu_warm = r.history.size() >= 2 ? cpu_warm / (r.history.size() - 1) : cpu_outer;
     const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tr).count();
+    // the goal's yardstick, measured in this run: a plain BA (no LiDAR term) of the same
+    // block with a warm outer iteration's LM budget, started from the hybrid result
+    double warm_lm = 0.0;
+    for (const auto& it : r.history) warm_lm += it.iteration > 1 ? std::max(1, it.solver_iterations) : 0;
+    warm_lm = r.history.size() >= 2 ? warm_lm / (r.history.size() - 1) : 0.0;
+    double plain_k_cpu = 0.0, ratio_k = 0.0;
+    int plain_k_its = 0;
+    if (warm_lm > 0.0) {
+      ba::HybridAdjustmentOptions po = o;
+      po.use_lidar = false;
+      po.outer_iterations = 0;
+      po.triangulate_initial = false;
+      po.initial_max_iterations = std::max(1, warm_its);
+      ba::HybridAdjustment plain(block, po);
+      const auto pr2 = plain.run();
+      plain_k_cpu = pr2.alignment_cpu_seconds, plain_k_its = std::max(1, pr2.alignment_iterations);
+      ratio_k = (cpu_warm / warm_lm) / (plain_k_cpu / plain_k_its);
+      std::fprintf(stderr, "  plain BA of the result, <= %d LM its: %.1f s cpu, %d LM its [%s]; warm outer iteration %.1f s cpu, %.1f LM its: ratio %.2f per LM it, %.2f per iteration\n",
+                   po.initial_max_iterations, plain_k_cpu, plain_k_its, split(pr2.alignment_times).c_str(), cpu_warm, warm_lm, ratio_k,
+                   cpu_warm / plain_k_cpu);
+    }
     double outer_s = 0.0, solve_s = 0.0;
     int lm = 0;
     for (const auto& it : r.history) {
@@ -147,9 +175,9 @@ int main(int argc, char** argv) {
     // whole run() extrapolated to 20 outer iterations (exact when N = 20)
     const double x20 = total_s + (20.0 - static_cast<double>(r.history.size())) * outer_s / n_out;
     const double cpu20 = cpu_run + (20.0 - static_cast<double>(r.history.size())) * cpu_warm;
-    std::printf("%6zu %8zu %9zu %8zu %6.1f %7.1f %5d %7.2f %7.2f %5.1f %8.3f %8.3f %6.2f %6d %8.1f %6.0f %6.2f %5.2f %7.0f %7.0f %6.2f\n", nphotos, ntie, nobs,
+    std::printf("%6zu %8zu %9zu %8zu %6.1f %7.1f %5d %7.2f %7.2f %5.1f %8.3f %8.3f %6.2f %6d %8.1f %6.0f %6.2f %5.2f %7.0f %7.0f %6.2f %6.2f\n", nphotos, ntie, nobs,
                 lidar.size(), sim_s, r.alignment_seconds, r.alignment_iterations, outer_s / n_out, assoc_s, lm / n_out, plain_per_it,
-                hybrid_per_it, ratio, r.settled_iteration, total_s, x20, peak_rss_gb(), load1(), cpu_run, cpu20, ratio_cpu);
+                hybrid_per_it, ratio, r.settled_iteration, total_s, x20, peak_rss_gb(), load1(), cpu_run, cpu20, ratio_cpu, ratio_k);
     std::fflush(stdout);
   }
   return 0;

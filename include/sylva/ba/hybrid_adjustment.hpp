@@ -18,9 +18,10 @@
 /// beyond `gate_m`. The linear systems are solved by Schur elimination of the points
 /// (SPARSE_SCHUR with SuiteSparse/Eigen sparse Cholesky of the reduced camera system;
 /// above `iterative_schur_above_photos` photos ITERATIVE_SCHUR, i.e. conjugate
-/// gradients on the reduced camera system with the SCHUR_JACOBI block preconditioner,
-/// which needs no factorisation and so no fill-in; Agarwal et al. 2010, "Bundle
-/// adjustment in the large").
+/// gradients on the explicitly formed reduced camera system with the SCHUR_JACOBI block
+/// preconditioner, which needs no factorisation and so no fill-in; Agarwal et al. 2010,
+/// "Bundle adjustment in the large"). The reprojection Jacobian is analytic
+/// (ReprojectionErrorAnalytic).
 ///
 /// Scaling (tests/bench/bench_ba_results.md): one LM iteration costs O(observations)
 /// for the Jacobians plus the Schur solve; the association is one k-d tree query per
@@ -125,7 +126,11 @@ struct HybridAdjustmentOptions {
   int warm_solver_max_iterations = 5;
   double function_tolerance = 1e-8;
   int threads = 1;
-  int iterative_schur_above_photos = 3000;  ///< SPARSE_SCHUR up to this many photos, ITERATIVE_SCHUR above
+  /// SPARSE_SCHUR up to this many photos, ITERATIVE_SCHUR (explicit S, SCHUR_JACOBI) above.
+  /// Measured (bench_ba_results.md, session 4): at 1,073 photos ITERATIVE_SCHUR costs 0.95
+  /// CPU s per LM iteration vs 1.8 for SPARSE_SCHUR, at 2,080 photos 1.7 vs 4.2, with the
+  /// same LM iteration counts and fit; below ~1,000 photos the factorisation is cheap.
+  int iterative_schur_above_photos = 1000;
   double settle_m = 0.01;             ///< "settled": mean camera displacement between outer iterations below this, m
   int min_photo_observations = 6;     ///< photos measuring fewer tie points are not oriented (held, left out of the statistics)
   /// tie points whose starting position (triangulated, else the given one) is behind one
@@ -144,6 +149,10 @@ struct HybridAdjustmentOptions {
   /// applying S implicitly through the Jacobian in every CG step (Ceres'
   /// use_explicit_schur_complement).
   bool explicit_schur_complement = true;
+  /// ITERATIVE_SCHUR only: CG stops when its quadratic model has converged to this
+  /// relative accuracy (Ceres' Solver::Options::eta, Nash & Sofer's truncated-Newton
+  /// criterion; Ceres' default 0.1). Smaller: more CG steps per LM step, fewer LM steps.
+  double iterative_eta = 0.1;
 };
 
 /// Where one Ceres solve spent its time (Ceres' Solver::Summary), s wall.
@@ -242,6 +251,8 @@ public:
     if (b_.tie_points.empty()) fail("HybridAdjustment: the block has no tie points");
     if (o_.warm_solver_max_iterations < 0)
       fail("HybridAdjustment: warm_solver_max_iterations must be >= 0, got ", o_.warm_solver_max_iterations);
+    if (!(o_.iterative_eta > 0.0 && o_.iterative_eta < 1.0))
+      fail("HybridAdjustment: iterative_eta must be in (0, 1), got ", o_.iterative_eta);
     if (o_.max_linear_solver_iterations < 1)
       fail("HybridAdjustment: max_linear_solver_iterations must be >= 1, got ", o_.max_linear_solver_iterations);
     if (o_.outer_iterations < 0) fail("HybridAdjustment: outer_iterations must be >= 0, got ", o_.outer_iterations);
@@ -558,6 +569,7 @@ private:
       so.preconditioner_type = ceres::SCHUR_JACOBI;
       so.max_linear_solver_iterations = o_.max_linear_solver_iterations;
       so.use_explicit_schur_complement = o_.explicit_schur_complement;
+      so.eta = o_.iterative_eta;
     }
     so.max_num_iterations = max_iterations;
     so.function_tolerance = o_.function_tolerance;
