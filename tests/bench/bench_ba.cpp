@@ -2,7 +2,7 @@
 // bench_ba: hybrid bundle adjustment timing on simulated leaf-on blocks of growing size.
 // Usage: bench_ba [PHOTOS...] [--outer N] [--tie-density D] [--mean-views M]
 //                 [--warm-its K] [--align-its A] [--iterative-above P] [--threads T]
-//                 [--autodiff] [--max-cg C] [--implicit-schur] [--eta E]
+//                 [--autodiff] [--max-cg C] [--implicit-schur] [--eta E] [--gross-px G]
 //   default sizes 500 1000 2000; per size: simulate the block (photos ~ PHOTOS; tie
 //   points with mean track length M, 0 = every photo that sees them), a LiDAR canopy
 //   surface (scene surface sampled every 0.5 m), then plain BA (the initial alignment,
@@ -15,7 +15,7 @@
 //   --autodiff: the autodiff ReprojectionError instead of the analytic Jacobian;
 //   --max-cg C: conjugate-gradient iterations per LM step (ITERATIVE_SCHUR);
 //   --implicit-schur: ITERATIVE_SCHUR applies S through the Jacobian (default: explicit S);
-//   --eta E: CG accuracy per LM step (Ceres' eta).
+//   --eta E: CG accuracy per LM step (Ceres' eta); --gross-px G: gross_initial_px.
 //   stderr: per solve, Ceres' time split (preprocess / residuals / Jacobians / linear solver).
 //   r_warm: CPU per LM iteration of a warm outer iteration (association + solve +
 //   statistics) over that of a plain BA of the same block with the same LM budget, run
@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
   double tie_density = 0.5, mean_views = 0.0;
   bool autodiff = false, implicit_schur = false;
   int max_cg = ba::HybridAdjustmentOptions{}.max_linear_solver_iterations;
-  double eta = ba::HybridAdjustmentOptions{}.iterative_eta;
+  double eta = ba::HybridAdjustmentOptions{}.iterative_eta, gross_px = ba::HybridAdjustmentOptions{}.gross_initial_px;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--outer" && i + 1 < argc) outer = std::atoi(argv[++i]);
@@ -72,6 +72,7 @@ int main(int argc, char** argv) {
     else if (a == "--autodiff") autodiff = true;
     else if (a == "--implicit-schur") implicit_schur = true;
     else if (a == "--eta" && i + 1 < argc) eta = std::atof(argv[++i]);
+    else if (a == "--gross-px" && i + 1 < argc) gross_px = std::atof(argv[++i]);
     else if (a == "--max-cg" && i + 1 < argc) max_cg = std::atoi(argv[++i]);
     else sizes.push_back(std::atoi(a.c_str()));
   }
@@ -117,6 +118,7 @@ int main(int argc, char** argv) {
     o.max_linear_solver_iterations = max_cg;
     o.explicit_schur_complement = !implicit_schur;
     o.iterative_eta = eta;
+    o.gross_initial_px = gross_px;
     const auto tr = std::chrono::steady_clock::now();
     ba::HybridAdjustment h(block, o);
     h.set_lidar(lidar);
@@ -124,13 +126,13 @@ int main(int argc, char** argv) {
     const auto r = h.run();
     const double cpu_run = cpu_s() - c0;
     const auto split = [](const ba::SolveTimes& t) {
-      char buf[160];
-      std::snprintf(buf, sizeof buf, "pre %.2f, res %.2f, jac %.2f, lin %.2f s (%d lin its)", t.preprocessor_seconds, t.residual_seconds,
-                    t.jacobian_seconds, t.linear_solver_seconds, t.linear_solver_iterations);
+      char buf[200];
+      std::snprintf(buf, sizeof buf, "pre %.2f, res %.2f, jac %.2f, lin %.2f s (%d lin its), %d rejected steps", t.preprocessor_seconds,
+                    t.residual_seconds, t.jacobian_seconds, t.linear_solver_seconds, t.linear_solver_iterations, t.unsuccessful_steps);
       return std::string(buf);
     };
-    std::fprintf(stderr, "  alignment: %.1f s wall, %.1f s cpu, %d LM its [%s]\n", r.alignment_seconds, r.alignment_cpu_seconds,
-                 r.alignment_iterations, split(r.alignment_times).c_str());
+    std::fprintf(stderr, "  alignment: %.1f s wall, %.1f s cpu, %d LM its [%s]; %zu gross tie points left out\n", r.alignment_seconds, r.alignment_cpu_seconds,
+                 r.alignment_iterations, split(r.alignment_times).c_str(), r.gross_tie_points);
     // CPU of a warm outer iteration (2, 3, ...): what the remaining ones of 20 cost
     double cpu_warm = 0.0, cpu_outer = 0.0;
     for (const auto& it : r.history) cpu_outer += it.cpu_seconds, cpu_warm += it.iteration > 1 ? it.cpu_seconds : 0.0;

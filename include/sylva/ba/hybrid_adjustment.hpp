@@ -162,6 +162,7 @@ struct SolveTimes {
   double jacobian_seconds = 0.0;      ///< residual + Jacobian evaluations
   double linear_solver_seconds = 0.0; ///< Schur elimination + factorisation / CG + back substitution
   int linear_solver_iterations = 0;   ///< Σ over LM steps (CG iterations for ITERATIVE_SCHUR, 1 per step otherwise)
+  int unsuccessful_steps = 0;         ///< LM steps rejected (cost not decreased, or an evaluation failed)
 };
 
 /// Fit statistics of the block at one moment.
@@ -590,6 +591,7 @@ private:
       times->jacobian_seconds = s.jacobian_evaluation_time_in_seconds;
       times->linear_solver_seconds = s.linear_solver_time_in_seconds;
       times->linear_solver_iterations = 0;
+      times->unsuccessful_steps = s.num_unsuccessful_steps;
       for (const auto& i : s.iterations) times->linear_solver_iterations += i.linear_solver_iterations;
     }
     return static_cast<int>(s.iterations.size()) - 1;
