@@ -132,10 +132,6 @@ public:
   }
 
   bool usable() const { return usable_; }
-#ifdef SYLVA_GRID_STATS
-  mutable std::size_t stat_scanned = 0, stat_cells = 0, stat_surv = 0, stat_fb = 0, stat_hist[8] = {};
-  double cell_size() const { return h_; }
-#endif
   /// Number of points in cells (slots), the rest are outside the grid.
   std::size_t slots() const { return x_.size(); }
   /// Packed index of the point in slot s.
@@ -177,10 +173,6 @@ public:
       return g > 0 ? g * g : 0.0;
     };
     auto scan = [&](std::size_t a, std::size_t b) {
-#ifdef SYLVA_GRID_STATS
-      stat_scanned += b - a;
-      ++stat_cells;
-#endif
       if (buf.size() < count + (b - a)) buf.resize(2 * (count + (b - a)));
       std::uint64_t* out = buf.data() + count;
       const Scalar th = thr;
@@ -255,13 +247,8 @@ public:
         }
       }
       if (!failed && count >= k) {
-#ifdef SYLVA_GRID_STATS
-        stat_surv += count;
-#endif
-#ifndef SYLVA_GRID_NOSORT
         if (count > k) std::nth_element(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(k - 1), buf.begin() + static_cast<std::ptrdiff_t>(count));
         std::sort(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(k));
-#endif
         for (std::size_t i = 0; i < k; ++i) {
           idx[i] = static_cast<std::uint32_t>(buf[i]);
           d2[i] = from_bits(static_cast<std::uint32_t>(buf[i] >> 32));
@@ -353,9 +340,6 @@ public:
           const double thr_d = static_cast<double>(thr);
           for (const auto& sg : blk.seg) {
             if (g[0][sg.o[0] + 1] + g[1][sg.o[1] + 1] + g[2][sg.o[2] + 1] > thr_d) continue;
-#ifdef SYLVA_GRID_STATS
-            stat_scanned += sg.e - sg.b;
-#endif
             for (std::size_t i = sg.b; i < sg.e; ++i) {  // branch-free compaction
               const float dx = qx - X[i], dy = qy - Y[i], dz = qz - Z[i];
               const float dd = dx * dx + dy * dy + dz * dz;
@@ -376,10 +360,6 @@ public:
             thr = std::min(certf, thr * grow);
           }
         }
-#ifdef SYLVA_GRID_STATS
-        stat_fb += !ok;
-        stat_surv += pass_count; stat_hist[std::min(pass_count,7)]++;
-#endif
         if (!ok) fallback(t, ri, rd);
         guess = static_cast<Scalar>(alpha * static_cast<double>(rd[k - 1]));
       }
