@@ -16,10 +16,9 @@ bench=$build/tests/bench/bench_features
 venv=${BENCHENV:-$build/benchenv}
 tmp=${TMPDIR:-/tmp}/sylva_bench_features
 mkdir -p "$tmp"
-if [ ! -x "$venv/bin/python" ]; then
-  python3 -m venv "$venv"
-  "$venv/bin/pip" install -q numpy pgeof small-gicp open3d || echo "run_features: some peers failed to install" >&2
-fi
+# shellcheck source=benchenv.sh
+. "$here/benchenv.sh"
+bench_venv "$venv" "numpy, pgeof, small_gicp" numpy pgeof small-gicp open3d
 py=$venv/bin/python
 pts=$tmp/points_$n.bin
 [ -f "$pts" ] || "$py" "$here/bench_features_peers.py" make "$pts" "$n" 1 >/dev/null

@@ -22,11 +22,9 @@ cmake -S "$src" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DSYLVA_BUILD_BE
 ninja -C "$build" bench_knn >/dev/null
 
 venv="$build/benchenv"
-if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c "import small_gicp, pgeof, numpy" 2>/dev/null; then
-  echo "run_knn.sh: creating $venv (pip install small-gicp pgeof open3d numpy)" >&2
-  python3 -m venv "$venv"
-  "$venv/bin/pip" install -q small-gicp pgeof open3d numpy
-fi
+# shellcheck source=benchenv.sh
+. "$src/tests/bench/benchenv.sh"
+bench_venv "$venv" "small_gicp, pgeof, numpy" small-gicp pgeof open3d numpy
 if [[ ",$peers," == *",open3d,"* ]] && ! "$venv/bin/python" -c "import open3d" 2>/dev/null; then
   echo "run_knn.sh: open3d does not import (missing libusb-1.0? apt-get install libusb-1.0-0); skipping it" >&2
   peers="$(echo ",$peers," | sed 's/,open3d,/,/; s/^,//; s/,$//')"

@@ -23,11 +23,9 @@ ninja -C "$build" bench_registration >/dev/null
 ninja -C "$build" bench_pcl >/dev/null 2>&1 || true   # PCL peer, when libpcl-dev is installed
 
 venv="$build/benchenv"
-if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c "import small_gicp, numpy" 2>/dev/null; then
-  echo "run_registration.sh: creating $venv (pip install small-gicp open3d numpy)" >&2
-  python3 -m venv "$venv"
-  "$venv/bin/pip" install -q small-gicp open3d numpy
-fi
+# shellcheck source=benchenv.sh
+. "$src/tests/bench/benchenv.sh"
+bench_venv "$venv" "small_gicp, numpy" small-gicp open3d numpy
 if [[ ",$peers," == *",open3d,"* ]] && ! "$venv/bin/python" -c "import open3d" 2>/dev/null; then
   echo "run_registration.sh: open3d does not import (missing libusb-1.0? apt-get install libusb-1.0-0); skipping it" >&2
   peers="$(echo ",$peers," | sed 's/,open3d,/,/; s/^,//; s/,$//')"
