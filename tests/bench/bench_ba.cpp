@@ -16,7 +16,11 @@
 //   --max-cg C: conjugate-gradient iterations per LM step (ITERATIVE_SCHUR);
 //   --implicit-schur: ITERATIVE_SCHUR applies S through the Jacobian (default: explicit S);
 //   --eta E: CG accuracy per LM step (Ceres' eta); --gross-px G: gross_initial_px.
-//   stderr: per solve, Ceres' time split (preprocess / residuals / Jacobians / linear solver).
+//   stderr: per solve, Ceres' time split (preprocess / residuals / Jacobians / linear solver);
+//   after run(): the distribution of the final reprojection errors |e| (px, observations in
+//   oriented photos, tie points left out by --gross-px excluded), the RMS of all and of
+//   |e| <= 5 px, and the far-off tie points (views, worst px, metres from the simulated
+//   truth, distance from their first camera vs the truth's).
 //   r_warm: CPU per LM iteration of a warm outer iteration (association + solve +
 //   statistics) over that of a plain BA of the same block with the same LM budget, run
 //   after the hybrid iterations (the goal's "1.3x a plain bundle adjustment").
@@ -92,12 +96,15 @@ int main(int argc, char** argv) {
     const auto t0 = std::chrono::steady_clock::now();
     const sim::Scene scene = sim::make_scene(pr.scene, 9);
     ba::ImageBlock block;
+    std::vector<Eigen::Vector3d> truth;
     std::size_t nphotos = 0, ntie = 0, nobs = 0;
     {
       const sim::PhotoBlock blk = sim::simulate_photo_block(exec::par{static_cast<unsigned>(threads)}, scene, pr.photo_block, 9);
       nphotos = blk.photos.size(), ntie = blk.tie_points.size(), nobs = blk.observations;
       const io::BlocksExchange be = sim::to_blocks_exchange(blk, scene);
       block = ba::block_from_blocks_exchange(be);
+      truth.clear();  // tie-point truth in the block's local frame (same order)
+      for (const auto& t : blk.tie_points) truth.push_back(t.position_map_m + scene.origin_world_m() - block.origin_world_m);
     }
     std::vector<Eigen::Vector3d> lidar;
     const Box2d area = scene.area();
@@ -131,8 +138,41 @@ int main(int argc, char** argv) {
                     t.residual_seconds, t.jacobian_seconds, t.linear_solver_seconds, t.linear_solver_iterations, t.unsuccessful_steps);
       return std::string(buf);
     };
-    std::fprintf(stderr, "  alignment: %.1f s wall, %.1f s cpu, %d LM its [%s]; %zu gross tie points left out\n", r.alignment_seconds, r.alignment_cpu_seconds,
-                 r.alignment_iterations, split(r.alignment_times).c_str(), r.gross_tie_points);
+    std::fprintf(stderr, "  alignment: %.1f s wall, %.1f s cpu, %d LM its [%s]; %zu gross tie points left out; reproj %.3f px before, %.3f px after\n",
+                 r.alignment_seconds, r.alignment_cpu_seconds, r.alignment_iterations, split(r.alignment_times).c_str(), r.gross_tie_points,
+                 r.initial.rms_reprojection_px, r.after_alignment.rms_reprojection_px);
+    {  // distribution of the final reprojection errors (px, per observation, |du, dv|)
+      std::vector<double> e;
+      std::size_t bad_pts = 0;
+      for (const auto& t : block.tie_points) {
+        double worst = 0.0;
+        const std::size_t e0 = e.size();
+        for (const auto& ob : t.observations) {
+          const ba::BlockPhoto& ph = block.photos[static_cast<std::size_t>(ob.photo)];
+          if (!r.oriented[static_cast<std::size_t>(ob.photo)]) continue;  // not adjusted
+          Eigen::Vector2d uv;
+          const double d = ba::project(ph.pose, block.groups[static_cast<std::size_t>(ph.group)], t.X_m, uv) ? (uv - ob.xy_px).norm() : 1e9;
+          e.push_back(d), worst = std::max(worst, d);
+        }
+        if (worst > gross_px) {  // left out by gross_initial_px (held at the start): not in the fit
+          e.resize(e0);
+          continue;
+        }
+        bad_pts += worst > 5.0;
+        if (worst > 5.0 && (bad_pts <= 4 || worst > 100.0) && bad_pts <= 40) {  // what the far-off ones are: views, error, distance to truth, depth
+          const std::size_t ti = static_cast<std::size_t>(&t - block.tie_points.data());
+          const ba::BlockPhoto& p0 = block.photos[static_cast<std::size_t>(t.observations.front().photo)];
+          std::fprintf(stderr, "  far-off tie point %zu: %zu views, worst %.1f px, %.2f m from truth, %.1f m from its first camera (truth %.1f m)\n", ti,
+                       t.observations.size(), worst, (t.X_m - truth[ti]).norm(), (t.X_m - p0.pose.centre_m).norm(), (truth[ti] - p0.pose.centre_m).norm());
+        }
+      }
+      std::sort(e.begin(), e.end());
+      const auto q = [&](double f) { return e[std::min(e.size() - 1, static_cast<std::size_t>(f * e.size()))]; };
+      double ss = 0.0, ss5 = 0.0;
+      for (double d : e) ss += d * d, ss5 += d <= 5.0 ? d * d : 0.0;
+      std::fprintf(stderr, "  final reprojection |e| px (oriented photos): median %.3f, 90%% %.3f, 99%% %.3f, 99.9%% %.3f, max %.1f; %zu of %zu tie points with an observation > 5 px; RMS per coordinate %.3f px, of the |e| <= 5 px %.3f px\n",
+                   q(0.5), q(0.9), q(0.99), q(0.999), e.back(), bad_pts, block.tie_points.size(), std::sqrt(ss / (2.0 * e.size())), std::sqrt(ss5 / (2.0 * e.size())));
+    }
     // CPU of a warm outer iteration (2, 3, ...): what the remaining ones of 20 cost
     double cpu_warm = 0.0, cpu_outer = 0.0;
     for (const auto& it : r.history) cpu_outer += it.cpu_seconds, cpu_warm += it.iteration > 1 ? it.cpu_seconds : 0.0;

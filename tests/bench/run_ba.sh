@@ -8,5 +8,5 @@ shift
 args=("$@")
 [ ${#args[@]} -eq 0 ] && args=(500 1000 2000 5000 --outer 3 --tie-density 0.6 --mean-views 4 --align-its 30 --iterative-above 100000)
 uptime
-/usr/bin/time -v "$build/tests/bench/bench_ba" "${args[@]}" 2> >(grep -E "bench_ba:|alignment:|outer |Maximum resident|Elapsed|User time|System time|Percent of CPU" >&2)
+/usr/bin/time -v "$build/tests/bench/bench_ba" "${args[@]}" 2> >(grep --line-buffered -E "bench_ba:|alignment:|final |far-off |outer |Maximum resident|Elapsed|User time|System time|Percent of CPU" >&2)
 uptime
