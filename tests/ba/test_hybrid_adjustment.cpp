@@ -317,3 +317,53 @@ TEST_CASE("HybridAdjustment: warm_solver_max_iterations caps the LM iterations o
   CHECK(err_f < 0.15);
   CHECK(std::abs(rc.final.rms_reprojection_px - rf.final.rms_reprojection_px) < 0.01);
 }
+
+TEST_CASE("HybridAdjustment: tie points no position fits are rejected after the alignment and the fit is at sigma") {
+  // leaf-on block triangulated from the GNSS poses; 6 tie points (>= 3 views) get one
+  // observation 192 px off (a mismatch), so that no position fits them: after the
+  // alignment their worst error stays far above 10 sigma, like the tie points that run off
+  // to hundreds of metres depth on large blocks (bench_ba_results.md, session 5: 10 of
+  // 208,957 at 2,080 photos carried the RMS from 0.47 to 1.13 px), and the non-robust RMS
+  // is theirs. Oracle: the simulated measurement sigma.
+  const Case& c = simulated("leaf-on");
+  ba::ImageBlock start = ba::block_from_blocks_exchange(c.be);
+  for (auto& t : start.tie_points) {
+    Eigen::Vector3d X;
+    if (ba::triangulate(start, t, X)) t.X_m = X, t.has_position = true;
+  }
+  std::vector<std::size_t> planted;
+  for (std::size_t t = 0; t < start.tie_points.size() && planted.size() < 6; t += 97) {
+    auto& tp = start.tie_points[t];
+    if (tp.observations.size() < 3) continue;
+    tp.observations.back().xy_px += Eigen::Vector2d(150.0, -120.0);
+    planted.push_back(t);
+  }
+  REQUIRE(planted.size() == 6);
+  ba::HybridAdjustmentOptions o;
+  o.sigma_px = c.sigma_px;
+  o.threads = 2;
+  o.use_lidar = false;
+  o.outer_iterations = 0;
+  o.triangulate_initial = false;  // start from the GNSS-pose triangulation above
+  const auto run = [&](double k) {
+    ba::ImageBlock b = start;
+    ba::HybridAdjustmentOptions oo = o;
+    oo.reject_after_alignment_sigma = k;
+    return ba::HybridAdjustment(b, oo).run();
+  };
+  const auto on = run(ba::HybridAdjustmentOptions{}.reject_after_alignment_sigma), off = run(0.0);
+  MESSAGE(start.tie_points.size() << " tie points, 6 planted; start RMS " << on.initial.rms_reprojection_px << " px; rejection on: "
+                                  << on.rejected_tie_points << " rejected, RMS " << on.after_alignment.rms_reprojection_px << " px ("
+                                  << on.alignment_iterations << " LM its); off: RMS " << off.after_alignment.rms_reprojection_px << " px ("
+                                  << off.alignment_iterations << " LM its); sigma " << c.sigma_px << " px");
+  CHECK(on.gross_tie_points == 0);
+  CHECK(on.rejected_tie_points >= 1);
+  CHECK(on.rejected_tie_points <= 6 + 3);  // the planted ones, hardly any good one
+  CHECK(std::abs(on.after_alignment.rms_reprojection_px / c.sigma_px - 1.0) < 0.10);
+  CHECK(off.rejected_tie_points == 0);
+  CHECK(off.after_alignment.rms_reprojection_px > 1.1 * c.sigma_px);  // what the rejection removes
+  ba::ImageBlock b = start;
+  ba::HybridAdjustmentOptions bad = o;
+  bad.reject_after_alignment_sigma = -1.0;
+  CHECK(sylva::test::error_of([&] { ba::HybridAdjustment(b, bad); }).find("reject_after_alignment_sigma must be >= 0") != std::string::npos);
+}

@@ -138,8 +138,8 @@ int main(int argc, char** argv) {
                     t.residual_seconds, t.jacobian_seconds, t.linear_solver_seconds, t.linear_solver_iterations, t.unsuccessful_steps);
       return std::string(buf);
     };
-    std::fprintf(stderr, "  alignment: %.1f s wall, %.1f s cpu, %d LM its [%s]; %zu gross tie points left out; reproj %.3f px before, %.3f px after\n",
-                 r.alignment_seconds, r.alignment_cpu_seconds, r.alignment_iterations, split(r.alignment_times).c_str(), r.gross_tie_points,
+    std::fprintf(stderr, "  alignment: %.1f s wall, %.1f s cpu, %d LM its [%s]; %zu gross tie points left out, %zu rejected after it; reproj %.3f px before, %.3f px after\n",
+                 r.alignment_seconds, r.alignment_cpu_seconds, r.alignment_iterations, split(r.alignment_times).c_str(), r.gross_tie_points, r.rejected_tie_points,
                  r.initial.rms_reprojection_px, r.after_alignment.rms_reprojection_px);
     {  // distribution of the final reprojection errors (px, per observation, |du, dv|)
       std::vector<double> e;

@@ -138,6 +138,16 @@ struct HybridAdjustmentOptions {
   /// (held, no residuals): a near-degenerate two-ray triangulation from GNSS poses
   /// otherwise breaks the first solve. px.
   double gross_initial_px = 1000.0;
+  /// after the initial alignment, tie points whose worst reprojection error is still above
+  /// this many σ_px are left out (held, residuals removed) and the alignment continues
+  /// (≤ initial_max_iterations more LM iterations): tie points triangulated from GNSS-only
+  /// poses with near-parallel rays can start hundreds of metres deep, where the cost along
+  /// depth is flat, and stay there (bench_ba_results.md, session 5: 38 of 208,957 at 2,080
+  /// photos carried the RMS from 0.47 to 1.13 px). Skipped when more than 1 % of the
+  /// active tie points exceed it (the alignment has not converged, e.g. a small
+  /// initial_max_iterations: rejecting then would drop good points). 0: off. Needs
+  /// initial_alignment.
+  double reject_after_alignment_sigma = 10.0;
   /// true: ReprojectionErrorAnalytic (hand-derived Jacobian, ~3x cheaper per
   /// evaluation); false: the autodiff ReprojectionError (same residuals and Jacobians
   /// to rounding, tests/ba/test_cost_functions.cpp).
@@ -203,6 +213,7 @@ struct HybridAdjustmentResult {
   int alignment_iterations = 0;       ///< LM iterations of the initial alignment
   SolveTimes alignment_times;         ///< breakdown of alignment_seconds
   std::size_t gross_tie_points = 0;   ///< tie points left out by gross_initial_px
+  std::size_t rejected_tie_points = 0;  ///< tie points left out by reject_after_alignment_sigma
   bool converged = false;             ///< settled by the last iteration
   std::string message;
 };
@@ -259,6 +270,8 @@ public:
     if (o_.outer_iterations < 0) fail("HybridAdjustment: outer_iterations must be >= 0, got ", o_.outer_iterations);
     if (!(o_.sigma_cloud_m > 0.0)) fail("HybridAdjustment: sigma_cloud_m must be > 0, got ", o_.sigma_cloud_m);
     if (!(o_.gate_m > 0.0)) fail("HybridAdjustment: gate_m must be > 0, got ", o_.gate_m);
+    if (!(o_.reject_after_alignment_sigma >= 0.0))
+      fail("HybridAdjustment: reject_after_alignment_sigma must be >= 0, got ", o_.reject_after_alignment_sigma);
     if (!(o_.gross_initial_px > 0.0)) fail("HybridAdjustment: gross_initial_px must be > 0, got ", o_.gross_initial_px);
     if (!(o_.sigma_px > 0.0)) fail("HybridAdjustment: sigma_px must be > 0, got ", o_.sigma_px);
     if (!(o_.sigma_gnss_m.minCoeff() > 0.0)) fail("HybridAdjustment: every sigma_gnss_m must be > 0");
@@ -299,7 +312,20 @@ public:
     res.initial = stats();
     const auto t0 = clock::now();
     const std::clock_t c0 = std::clock();
-    if (o_.initial_alignment) res.alignment_iterations = solve(o_.initial_max_iterations, &res.alignment_times);
+    if (o_.initial_alignment) {
+      res.alignment_iterations = solve(o_.initial_max_iterations, &res.alignment_times);
+      if (o_.reject_after_alignment_sigma > 0.0) {
+        res.rejected_tie_points = reject(o_.reject_after_alignment_sigma * o_.sigma_px);
+        if (res.rejected_tie_points > 0) {
+          SolveTimes t2;
+          res.alignment_iterations += solve(o_.initial_max_iterations, &t2);
+          SolveTimes& a = res.alignment_times;
+          a.preprocessor_seconds += t2.preprocessor_seconds, a.residual_seconds += t2.residual_seconds;
+          a.jacobian_seconds += t2.jacobian_seconds, a.linear_solver_seconds += t2.linear_solver_seconds;
+          a.linear_solver_iterations += t2.linear_solver_iterations, a.unsuccessful_steps += t2.unsuccessful_steps;
+        }
+      }
+    }
     res.alignment_seconds = std::chrono::duration<double>(clock::now() - t0).count();
     res.alignment_cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
     res.after_alignment = stats();
@@ -472,6 +498,42 @@ private:
         if (problem_->HasParameterBlock(p.data())) problem_->SetParameterBlockConstant(p.data());
     if (o_.fix_tie_points)
       for (auto& p : points_) problem_->SetParameterBlockConstant(p.data());
+  }
+
+  /// Leaves out (removes the residuals of, holds) every active tie point whose worst
+  /// reprojection error over its oriented photos is above `px`. Returns the count. O(obs).
+  std::size_t reject(double px) {
+    std::vector<char> bad_t(points_.size(), 0);
+    std::size_t n = 0, n_active = 0;
+    for (std::size_t t = 0; t < points_.size(); ++t) {
+      if (!active_[t]) continue;
+      ++n_active;
+      bool bad = false;
+      for (const auto& ob : b_.tie_points[t].observations) {
+        const auto i = static_cast<std::size_t>(ob.photo);
+        if (!oriented_[i]) continue;
+        double uv[2];
+        if (!project(poses_[i].data(), intr_[static_cast<std::size_t>(b_.photos[i].group)].data(), points_[t].data(), uv) ||
+            !(std::hypot(uv[0] - ob.xy_px.x(), uv[1] - ob.xy_px.y()) <= px)) {
+          bad = true;
+          break;
+        }
+      }
+      bad_t[t] = bad;
+      n += bad;
+    }
+    if (n == 0 || 100 * n > n_active) return 0;  // none, or not converged: keep them all
+    std::vector<ceres::ResidualBlockId> ids;
+    for (std::size_t t = 0; t < points_.size(); ++t) {
+      if (!bad_t[t]) continue;
+      ids.clear();
+      problem_->GetResidualBlocksForParameterBlock(points_[t].data(), &ids);
+      for (auto id : ids) problem_->RemoveResidualBlock(id);
+      nobs_ -= ids.size();
+      problem_->SetParameterBlockConstant(points_[t].data());
+      active_[t] = 0;
+    }
+    return n;
   }
 
   /// Tie point t in front of every oriented camera measuring it, within gross_initial_px.
