@@ -2,7 +2,7 @@
 // bench_ba: hybrid bundle adjustment timing on simulated leaf-on blocks of growing size.
 // Usage: bench_ba [PHOTOS...] [--outer N] [--tie-density D] [--mean-views M]
 //                 [--warm-its K] [--align-its A] [--iterative-above P] [--threads T]
-//                 [--autodiff] [--max-cg C] [--implicit-schur] [--eta E] [--gross-px G]
+//                 [--autodiff] [--max-cg C] [--implicit-schur] [--eta E] [--gross-px G] [--reject-sigma K]
 //   default sizes 500 1000 2000; per size: simulate the block (photos ~ PHOTOS; tie
 //   points with mean track length M, 0 = every photo that sees them), a LiDAR canopy
 //   surface (scene surface sampled every 0.5 m), then plain BA (the initial alignment,
@@ -15,7 +15,7 @@
 //   --autodiff: the autodiff ReprojectionError instead of the analytic Jacobian;
 //   --max-cg C: conjugate-gradient iterations per LM step (ITERATIVE_SCHUR);
 //   --implicit-schur: ITERATIVE_SCHUR applies S through the Jacobian (default: explicit S);
-//   --eta E: CG accuracy per LM step (Ceres' eta); --gross-px G: gross_initial_px.
+//   --eta E: CG accuracy per LM step (Ceres' eta); --gross-px G: gross_initial_px; --reject-sigma K: reject_after_alignment_sigma.
 //   stderr: per solve, Ceres' time split (preprocess / residuals / Jacobians / linear solver);
 //   after run(): the distribution of the final reprojection errors |e| (px, observations in
 //   oriented photos, tie points left out by --gross-px excluded), the RMS of all and of
@@ -63,7 +63,8 @@ int main(int argc, char** argv) {
   double tie_density = 0.5, mean_views = 0.0;
   bool autodiff = false, implicit_schur = false;
   int max_cg = ba::HybridAdjustmentOptions{}.max_linear_solver_iterations;
-  double eta = ba::HybridAdjustmentOptions{}.iterative_eta, gross_px = ba::HybridAdjustmentOptions{}.gross_initial_px;
+  double eta = ba::HybridAdjustmentOptions{}.iterative_eta, gross_px = ba::HybridAdjustmentOptions{}.gross_initial_px,
+         reject_sigma = ba::HybridAdjustmentOptions{}.reject_after_alignment_sigma;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--outer" && i + 1 < argc) outer = std::atoi(argv[++i]);
@@ -77,6 +78,7 @@ int main(int argc, char** argv) {
     else if (a == "--implicit-schur") implicit_schur = true;
     else if (a == "--eta" && i + 1 < argc) eta = std::atof(argv[++i]);
     else if (a == "--gross-px" && i + 1 < argc) gross_px = std::atof(argv[++i]);
+    else if (a == "--reject-sigma" && i + 1 < argc) reject_sigma = std::atof(argv[++i]);
     else if (a == "--max-cg" && i + 1 < argc) max_cg = std::atoi(argv[++i]);
     else sizes.push_back(std::atoi(a.c_str()));
   }
@@ -126,6 +128,7 @@ int main(int argc, char** argv) {
     o.explicit_schur_complement = !implicit_schur;
     o.iterative_eta = eta;
     o.gross_initial_px = gross_px;
+    o.reject_after_alignment_sigma = reject_sigma;
     const auto tr = std::chrono::steady_clock::now();
     ba::HybridAdjustment h(block, o);
     h.set_lidar(lidar);
@@ -190,6 +193,7 @@ int main(int argc, char** argv) {
       po.use_lidar = false;
       po.outer_iterations = 0;
       po.triangulate_initial = false;
+      po.reject_after_alignment_sigma = 0.0;  // the yardstick: LM only, no second solve
       po.initial_max_iterations = std::max(1, warm_its);
       ba::HybridAdjustment plain(block, po);
       const auto pr2 = plain.run();
