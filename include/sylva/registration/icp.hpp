@@ -267,34 +267,8 @@ RegistrationResult run_icp(const Policy& policy, CentredPoints src, const IcpTar
     r.converged = ok;
     r.message = std::move(msg);
     r.T_target_source = uncentre_transform(T, src.centre, target.centre());
-    const float d2_last = static_cast<float>(o.max_distance_m.back() * o.max_distance_m.back());
     begin_pass();
-    struct Fit {
-      double d2 = 0.0;
-      std::size_t n = 0;
-    };
-    const Fit f = exec::parallel_reduce(
-        policy, S.size(), Fit{},
-        [&](std::size_t b, std::size_t e) {
-          Fit a;
-          for (std::size_t i = b; i < e; ++i) {
-            const Eigen::Vector3d p = T * S[i];
-            std::uint32_t j;
-            if (!nearest(i, p, d2_last, j)) continue;
-            a.d2 += (p - target.points()[j]).squaredNorm();
-            ++a.n;
-          }
-          return a;
-        },
-        [](Fit a, const Fit& b) {
-          a.d2 += b.d2;
-          a.n += b.n;
-          return a;
-        },
-        1024);
-    r.correspondences = f.n;
-    r.fitness = static_cast<double>(f.n) / static_cast<double>(S.size());
-    r.rmse_m = f.n ? std::sqrt(f.d2 / static_cast<double>(f.n)) : 0.0;
+    cloud_fitness_by(policy, S, target.points(), T, o.max_distance_m.back(), nearest, r);
     return r;
   };
   const std::size_t total = o.max_distance_m.size() * static_cast<std::size_t>(o.max_iterations);

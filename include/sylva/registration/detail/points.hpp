@@ -140,9 +140,11 @@ inline bool nearest_within(const Tree& tree, const Eigen::Vector3d& p, float d2_
 
 /// Fitness of T: share of source points with a target point within d_max, their RMS
 /// distance and count (into r.fitness, r.rmse_m, r.correspondences).
-template <class Policy>
-void cloud_fitness(const Policy& policy, const Points& src, const Points& tgt, const Tree& tree,
-                   const Eigen::Isometry3d& T, double d_max, RegistrationResult& r) {
+/// `nearest(i, p, d2_max, j)` finds the target point j nearest to p = T·src[i] within
+/// sqrt(d2_max) and returns whether there is one.
+template <class Policy, class Nearest>
+void cloud_fitness_by(const Policy& policy, const Points& src, const Points& tgt, const Eigen::Isometry3d& T,
+                      double d_max, Nearest&& nearest, RegistrationResult& r) {
   const float d2_max = static_cast<float>(d_max * d_max);
   struct Fit {
     double d2 = 0.0;
@@ -155,7 +157,7 @@ void cloud_fitness(const Policy& policy, const Points& src, const Points& tgt, c
         for (std::size_t i = b; i < e; ++i) {
           const Eigen::Vector3d p = T * src[i];
           std::uint32_t j;
-          if (!nearest_within(tree, p, d2_max, j)) continue;
+          if (!nearest(i, p, d2_max, j)) continue;
           a.d2 += (p - tgt[j]).squaredNorm();
           ++a.n;
         }
@@ -170,6 +172,18 @@ void cloud_fitness(const Policy& policy, const Points& src, const Points& tgt, c
   r.correspondences = f.n;
   r.fitness = src.empty() ? 0.0 : static_cast<double>(f.n) / static_cast<double>(src.size());
   r.rmse_m = f.n ? std::sqrt(f.d2 / static_cast<double>(f.n)) : 0.0;
+}
+
+/// cloud_fitness_by with the k-d tree of the target.
+template <class Policy>
+void cloud_fitness(const Policy& policy, const Points& src, const Points& tgt, const Tree& tree,
+                   const Eigen::Isometry3d& T, double d_max, RegistrationResult& r) {
+  cloud_fitness_by(
+      policy, src, tgt, T, d_max,
+      [&](std::size_t, const Eigen::Vector3d& p, float d2_max, std::uint32_t& j) {
+        return nearest_within(tree, p, d2_max, j);
+      },
+      r);
 }
 
 /// Small update (ω, τ) applied on the left: T ← [exp(ω^), τ] · T.
