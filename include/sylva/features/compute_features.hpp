@@ -274,6 +274,7 @@ public:
     std::vector<std::pair<float, std::uint32_t>> pairs;
     std::vector<std::uint32_t> run_idx;
     std::vector<float> run_d2;
+    std::vector<double> rel;  // neighbour offsets of one row
   };
   /// True when k nearest neighbourhoods come from the grid (rows are then best
   /// computed in the grid's slot order: rows_by_slot).
@@ -443,7 +444,6 @@ private:
   }
 
   void row_with(std::size_t i, const std::uint32_t* nbr, std::size_t m, double* out, std::uint8_t& valid, Scratch& s) const {
-    (void)s;
     const Eigen::Vector3d pi = p(i);
     std::size_t k_opt = 0;
     if (opt_.neighbourhood.type == NeighbourhoodType::optimal) {
@@ -453,24 +453,52 @@ private:
       m = o.k;
       k_opt = o.k;
     }
-    const std::uint32_t* idx = nbr;
-    const Covariance c = covariance_of(m, [&](std::size_t j) { return p(idx[j]); });
-    const EigenFeatures f = features_from(eigen_decomposition_unchecked(c.matrix), m);
-    valid = f.valid ? 1 : 0;
-    // neighbourhood extent and heights
-    double r2max = 0.0, zmin = pi.z(), zmax = pi.z(), zs = 0.0, zss = 0.0;
-    const bool plan = opt_.neighbourhood.type == NeighbourhoodType::cylinder;
+    // The neighbours' offsets from the query, gathered once (SoA); then the two-pass
+    // covariance (mean offset, then centred products), the extent and the height
+    // statistics all read this copy.
+    if (s.rel.size() < 3 * m) s.rel.resize(3 * m);
+    double* dx = s.rel.data();
+    double* dy = dx + m;
+    double* dz = dy + m;
+    const double* X = xyz_.data();
     for (std::size_t j = 0; j < m; ++j) {
-      const Eigen::Vector3d d = p(idx[j]) - pi;
-      r2max = std::max(r2max, plan ? d.x() * d.x() + d.y() * d.y() : d.squaredNorm());
-      if (need_height_) {
-        const double z = pi.z() + d.z();
-        zmin = std::min(zmin, z);
-        zmax = std::max(zmax, z);
-        zs += d.z();
-        zss += d.z() * d.z();
-      }
+      const double* q = X + 3 * static_cast<std::size_t>(nbr[j]);
+      dx[j] = q[0] - pi.x();
+      dy[j] = q[1] - pi.y();
+      dz[j] = q[2] - pi.z();
     }
+    double sx = 0, sy = 0, sz = 0;
+    for (std::size_t j = 0; j < m; ++j) {
+      sx += dx[j];
+      sy += dy[j];
+      sz += dz[j];
+    }
+    const double inv = m ? 1.0 / static_cast<double>(m) : 0.0;
+    const double mx = sx * inv, my = sy * inv, mz = sz * inv;
+    double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
+    double r2max = 0.0, r2max_plan = 0.0, dzmin = 0.0, dzmax = 0.0, zss = 0.0;
+    for (std::size_t j = 0; j < m; ++j) {
+      const double ex = dx[j] - mx, ey = dy[j] - my, ez = dz[j] - mz;
+      xx += ex * ex;
+      xy += ex * ey;
+      xz += ex * ez;
+      yy += ey * ey;
+      yz += ey * ez;
+      zz += ez * ez;
+      const double h2 = dx[j] * dx[j] + dy[j] * dy[j];
+      r2max_plan = std::max(r2max_plan, h2);
+      r2max = std::max(r2max, h2 + dz[j] * dz[j]);
+      dzmin = std::min(dzmin, dz[j]);
+      dzmax = std::max(dzmax, dz[j]);
+      zss += dz[j] * dz[j];
+    }
+    Eigen::Matrix3d cov;
+    cov << xx * inv, xy * inv, xz * inv, xy * inv, yy * inv, yz * inv, xz * inv, yz * inv, zz * inv;
+    const EigenFeatures f = features_from(eigen_decomposition_unchecked(cov), m);
+    valid = f.valid ? 1 : 0;
+    if (opt_.neighbourhood.type == NeighbourhoodType::cylinder) r2max = r2max_plan;
+    // heights: z_min = z + min(0, dz) etc. (the query's own z included, as its offset 0)
+    const double zmin = pi.z() + dzmin, zmax = pi.z() + dzmax, zs = sz;
     const double radius = std::sqrt(r2max);
     for (std::size_t c_i = 0; c_i < cols_.size(); ++c_i) {
       const Feature ft = cols_[c_i];

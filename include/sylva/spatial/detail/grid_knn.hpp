@@ -40,6 +40,10 @@
 #include <limits>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace sylva {
 namespace spatial {
 namespace detail {
@@ -273,6 +277,7 @@ public:
                  Fallback&& fallback) const {
     if (b >= e || k == 0) return;
     thread_local Block blk;
+    thread_local std::vector<std::uint32_t> cand;
     std::vector<std::uint64_t>& buf = keys_buffer(0);
     if (buf.size() < 4 * k + 64) buf.resize(4 * k + 64);
     // cell of slot b
@@ -294,8 +299,16 @@ public:
       gather(cx, cy, cz, blk);
       const int c[3] = {cx, cy, cz};
       const std::size_t m = blk.x.size();
-      if (buf.size() < m + 1) buf.resize(m + 1);
+      if (buf.size() < m + 8) buf.resize(m + 8);
       std::uint64_t* keys = buf.data();
+      if (cand.size() < 2 * (m + 8)) cand.resize(2 * (m + 8));
+      std::uint32_t* cand_d = cand.data();  // squared distances (float bits) of the candidates
+      std::uint32_t* cand_i = cand_d + (m + 8);  // their ids
+      if (blk.d.size() < m) blk.d.resize(m);
+      float* D = blk.d.data();  // the current query's distances to the segments computed so far
+      const std::size_t nseg = blk.seg.size();
+      if (blk.done.size() < nseg) blk.done.resize(nseg);
+      std::uint8_t* done = blk.done.data();
       for (; t < qe; ++t) {
         const Scalar qx = x_[t], qy = y_[t], qz = z_[t];
         const std::uint32_t self = skip_self ? id_[t] : no_slot;
@@ -331,32 +344,32 @@ public:
         std::uint32_t* ri = idx + (t - b) * k;
         Scalar* rd = d2 + (t - b) * k;
         bool ok = false;
-        std::uint64_t* K = keys;
         Scalar thr = std::min(guess, certf);
-        int pass_count = 0;
+        // a pass that finds fewer than k points keeps them and the distances it
+        // computed: the next (wider) pass adds the points in (lower, thr] and computes
+        // only the segments it newly reaches
+        Scalar lower = -1;
+        std::size_t cnt = 0;
+        std::fill(done, done + nseg, std::uint8_t{0});
         for (int pass = 0; pass < 6 && !ok; ++pass) {
-          ++pass_count;
-          std::size_t cnt = 0;
           const double thr_d = static_cast<double>(thr);
-          for (const auto& sg : blk.seg) {
+          for (std::size_t si = 0; si < nseg; ++si) {
+            const auto& sg = blk.seg[si];
             if (g[0][sg.o[0] + 1] + g[1][sg.o[1] + 1] + g[2][sg.o[2] + 1] > thr_d) continue;
-            for (std::size_t i = sg.b; i < sg.e; ++i) {  // branch-free compaction
-              const float dx = qx - X[i], dy = qy - Y[i], dz = qz - Z[i];
-              const float dd = dx * dx + dy * dy + dz * dz;
-              K[cnt] = (std::uint64_t{bits(dd)} << 32) | ID[i];
-              cnt += (dd <= thr) & (ID[i] != self);
+            if (done[si]) {
+              cnt = filter_stored(D, ID, sg.b, sg.e, lower, thr, self, cand_d, cand_i, cnt);
+            } else {
+              cnt = filter(X, Y, Z, ID, sg.b, sg.e, qx, qy, qz, thr, self, D, cand_d, cand_i, cnt);
+              done[si] = 1;
             }
           }
           if (cnt >= k) {
-            select_k(K, cnt, k);
-            for (std::size_t i = 0; i < k; ++i) {
-              ri[i] = static_cast<std::uint32_t>(K[i]);
-              rd[i] = from_bits(static_cast<std::uint32_t>(K[i] >> 32));
-            }
+            select_k(cand_d, cand_i, cnt, k, keys, ri, rd);
             ok = true;
           } else if (thr >= certf) {
             break;  // fewer than k points certified: the fallback answers
           } else {
+            lower = thr;
             thr = std::min(certf, thr * grow);
           }
         }
@@ -383,6 +396,7 @@ private:
   struct Block {
     std::vector<float> x, y, z, d;
     std::vector<std::uint32_t> id;
+    std::vector<std::uint8_t> done;
     struct Seg {
       std::uint32_t b, e;
       int o[3];  // cell offset from the block's centre cell, -1..1
@@ -412,32 +426,156 @@ private:
           pos += len;
         }
       }
+    // NaN padding: the vector loops may read up to 3 points past a segment's end
+    for (int j = 0; j < 4; ++j) {
+      blk.x.push_back(std::numeric_limits<float>::quiet_NaN());
+      blk.y.push_back(std::numeric_limits<float>::quiet_NaN());
+      blk.z.push_back(std::numeric_limits<float>::quiet_NaN());
+      blk.id.push_back(0);
+    }
   }
-  /// Sorts the k smallest of keys[0, n) into keys[0, k) (keys are distinct).
-  static void select_k(std::uint64_t* keys, std::size_t n, std::size_t k) {
-    if (n > 2 * k + 16) {
-      std::nth_element(keys, keys + (k - 1), keys + n);
-      n = k;
-    }
-    // insertion sort of the first k, then each later key replaces the k-th if smaller
-    for (std::size_t i = 1; i < k; ++i) {
-      const std::uint64_t v = keys[i];
-      std::size_t j = i;
-      while (j > 0 && keys[j - 1] > v) {
-        keys[j] = keys[j - 1];
-        --j;
+  /// Candidates of one query are kept as two parallel arrays: the bits of the float
+  /// squared distance (non-negative floats order like their bit patterns, also as
+  /// signed 32-bit integers) and the id.
+  static constexpr std::size_t rank_max = 64;  // rank selection up to this many candidates
+
+  /// Appends to (cd, ci)[cnt, ...) the block points i in [b, e) with squared distance
+  /// (dx² + dy²) + dz² <= thr and ID[i] != self; returns the new count. Reads up to 3
+  /// entries past e (the block is padded with NaN coordinates, which never pass).
+  static std::size_t filter(const float* X, const float* Y, const float* Z, const std::uint32_t* ID, std::size_t b,
+                            std::size_t e, float qx, float qy, float qz, float thr, std::uint32_t self, float* D,
+                            std::uint32_t* cd, std::uint32_t* ci, std::size_t cnt) {
+#if defined(__SSE2__)
+    const __m128 vx = _mm_set1_ps(qx), vy = _mm_set1_ps(qy), vz = _mm_set1_ps(qz), vt = _mm_set1_ps(thr);
+    for (std::size_t i = b; i < e; i += 4) {
+      const __m128 dx = _mm_sub_ps(vx, _mm_loadu_ps(X + i));
+      const __m128 dy = _mm_sub_ps(vy, _mm_loadu_ps(Y + i));
+      const __m128 dz = _mm_sub_ps(vz, _mm_loadu_ps(Z + i));
+      // same operations and order as the scalar (dx*dx + dy*dy) + dz*dz: identical bits
+      const __m128 dd = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
+      _mm_storeu_ps(D + i, dd);
+      unsigned mask = static_cast<unsigned>(_mm_movemask_ps(_mm_cmple_ps(dd, vt)));
+      if (e - i < 4) mask &= (1u << (e - i)) - 1u;
+      if (mask) {  // ~6 % of the points pass: branch on the whole vector, not per point
+        alignas(16) std::uint32_t db[4];
+        _mm_store_si128(reinterpret_cast<__m128i*>(db), _mm_castps_si128(dd));
+        do {
+          const unsigned j = static_cast<unsigned>(__builtin_ctz(mask));
+          mask &= mask - 1u;
+          const std::uint32_t id = ID[i + j];
+          cd[cnt] = db[j];
+          ci[cnt] = id;
+          cnt += id != self;
+        } while (mask);
       }
-      keys[j] = v;
     }
-    for (std::size_t i = k; i < n; ++i) {
-      const std::uint64_t v = keys[i];
-      if (v >= keys[k - 1]) continue;
-      std::size_t j = k - 1;
-      while (j > 0 && keys[j - 1] > v) {
-        keys[j] = keys[j - 1];
-        --j;
+#else
+    for (std::size_t i = b; i < e; ++i) {  // branch-free compaction
+      const float dx = qx - X[i], dy = qy - Y[i], dz = qz - Z[i];
+      const float dd = dx * dx + dy * dy + dz * dz;
+      D[i] = dd;
+      cd[cnt] = bits(dd);
+      ci[cnt] = ID[i];
+      cnt += (dd <= thr) & (ID[i] != self);
+    }
+#endif
+    return cnt;
+  }
+
+  /// Like filter, from the distances D[b, e) stored by an earlier filter of the same
+  /// query: appends the points with lower < d <= thr.
+  static std::size_t filter_stored(const float* D, const std::uint32_t* ID, std::size_t b, std::size_t e, float lower,
+                                   float thr, std::uint32_t self, std::uint32_t* cd, std::uint32_t* ci, std::size_t cnt) {
+#if defined(__SSE2__)
+    const __m128 vl = _mm_set1_ps(lower), vt = _mm_set1_ps(thr);
+    for (std::size_t i = b; i < e; i += 4) {
+      const __m128 dd = _mm_loadu_ps(D + i);
+      unsigned mask = static_cast<unsigned>(_mm_movemask_ps(_mm_and_ps(_mm_cmple_ps(dd, vt), _mm_cmpgt_ps(dd, vl))));
+      if (e - i < 4) mask &= (1u << (e - i)) - 1u;
+      while (mask) {
+        const unsigned j = static_cast<unsigned>(__builtin_ctz(mask));
+        mask &= mask - 1u;
+        const std::uint32_t id = ID[i + j];
+        cd[cnt] = bits(D[i + j]);
+        ci[cnt] = id;
+        cnt += id != self;
       }
-      keys[j] = v;
+    }
+#else
+    for (std::size_t i = b; i < e; ++i) {
+      const float dd = D[i];
+      cd[cnt] = bits(dd);
+      ci[cnt] = ID[i];
+      cnt += (dd <= thr) & (dd > lower) & (ID[i] != self);
+    }
+#endif
+    return cnt;
+  }
+
+#if defined(__SSE2__)
+  /// rank[i] = number of j in [0, n) with cd[j] < cd[i], for i in [0, 4 V) (entries
+  /// from n on are padding); V counters in registers, one broadcast per candidate.
+  template <int V>
+  static void ranks(const std::uint32_t* cd, std::size_t n, std::uint32_t* rank) {
+    const __m128i* H = reinterpret_cast<const __m128i*>(cd);
+    __m128i acc[V];
+    for (int v = 0; v < V; ++v) acc[v] = _mm_setzero_si128();
+    for (std::size_t j = 0; j < n; ++j) {
+      const __m128i hj = _mm_set1_epi32(static_cast<int>(cd[j]));
+      for (int v = 0; v < V; ++v) acc[v] = _mm_sub_epi32(acc[v], _mm_cmpgt_epi32(_mm_loadu_si128(H + v), hj));
+    }
+    for (int v = 0; v < V; ++v) _mm_store_si128(reinterpret_cast<__m128i*>(rank) + v, acc[v]);
+  }
+#endif
+
+  /// The k smallest of the n candidates (cd, ci) by (distance, id), nearest first, into
+  /// (ri, rd). Up to rank_max candidates: each one's rank is the number of candidates
+  /// before it (branch-free, 4 compares at a time; equal distances, rare, take the
+  /// path below), and it is written at that rank; more than that many
+  /// (a loose first threshold): nth_element on 64-bit keys, then a sort of k.
+  /// cd and ci need room for 3 entries past n (padding); keys for n entries.
+  static void select_k(std::uint32_t* cd, std::uint32_t* ci, std::size_t n, std::size_t k, std::uint64_t* keys,
+                       std::uint32_t* ri, float* rd) {
+#if defined(__SSE2__)
+    if (n <= rank_max) {
+      const std::size_t n4 = (n + 3) & ~std::size_t{3};
+      for (std::size_t j = n; j < n4; ++j) cd[j] = 0x7fffffffu;  // after every candidate
+      alignas(16) std::uint32_t rank[rank_max];
+      switch (n4 / 4) {
+#define SYLVA_GRID_RANK(V) \
+  case V: ranks<V>(cd, n, rank); break;
+        SYLVA_GRID_RANK(1) SYLVA_GRID_RANK(2) SYLVA_GRID_RANK(3) SYLVA_GRID_RANK(4)
+        SYLVA_GRID_RANK(5) SYLVA_GRID_RANK(6) SYLVA_GRID_RANK(7) SYLVA_GRID_RANK(8)
+        SYLVA_GRID_RANK(9) SYLVA_GRID_RANK(10) SYLVA_GRID_RANK(11) SYLVA_GRID_RANK(12)
+        SYLVA_GRID_RANK(13) SYLVA_GRID_RANK(14) SYLVA_GRID_RANK(15) SYLVA_GRID_RANK(16)
+#undef SYLVA_GRID_RANK
+        default: break;
+      }
+      std::uint32_t out_i[rank_max], out_d[rank_max];
+      std::size_t rank_sum = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::uint32_t r = rank[i];
+        rank_sum += r;
+        out_i[r] = ci[i];
+        out_d[r] = cd[i];
+      }
+      // the ranks (candidates strictly nearer) are a permutation of 0..n-1 exactly when
+      // no two distances are equal; equal distances (rare) need the id tie rule below
+      if (rank_sum == n * (n - 1) / 2) {
+        for (std::size_t j = 0; j < k; ++j) {
+          ri[j] = out_i[j];
+          rd[j] = from_bits(out_d[j]);
+        }
+        return;
+      }
+    }
+#endif
+    for (std::size_t j = 0; j < n; ++j) keys[j] = (std::uint64_t{cd[j]} << 32) | (ci[j]);
+    if (n > k) std::nth_element(keys, keys + (k - 1), keys + n);
+    std::sort(keys, keys + k);
+    for (std::size_t j = 0; j < k; ++j) {
+      ri[j] = static_cast<std::uint32_t>(keys[j]);
+      rd[j] = from_bits(static_cast<std::uint32_t>(keys[j] >> 32));
     }
   }
 
