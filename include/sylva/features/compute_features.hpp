@@ -281,6 +281,9 @@ public:
   bool grid_ready() const { return grid_ != nullptr; }
   /// Slot of row i in the grid (GridKnn::no_slot when outside it).
   std::uint32_t slot_of(std::size_t i) const { return grid_->slot_of(i); }
+  /// Number of grid slots, and the row in slot s.
+  std::size_t grid_slots() const { return grid_->slots(); }
+  std::uint32_t point_of(std::size_t s) const { return grid_->point_of(s); }
 
   /// Computes the rows rows[0, m) (sorted by slot, outside rows last) into
   /// out + (row − base) · columns: runs of consecutive slots share the grid's cell blocks.
@@ -583,6 +586,20 @@ private:
   const Attribute* intensity_ = nullptr;
 };
 
+/// Index of the lowest set bit of m != 0.
+inline std::size_t lowest_bit(std::uint64_t m) {
+#if defined(__GNUC__) || defined(__clang__)
+  return static_cast<std::size_t>(__builtin_ctzll(m));
+#else
+  std::size_t i = 0;
+  while (!(m & 1)) {
+    m >>= 1;
+    ++i;
+  }
+  return i;
+#endif
+}
+
 /// Rows per parallel block: fixed, so blocks never depend on the thread count.
 inline constexpr std::size_t feature_grain = 512;
 
@@ -592,13 +609,25 @@ void run_rows(const Policy& policy, const FeatureEngine& engine, std::size_t b, 
   const std::size_t cols = engine.names().size();
   if (engine.grid_ready()) {
     // rows in the grid's slot order (points outside it last), so that consecutive
-    // queries share the grid's cell blocks; each row still depends on its point alone
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> keyed(e - b);
-    for (std::size_t i = b; i < e; ++i) keyed[i - b] = {engine.slot_of(i), static_cast<std::uint32_t>(i)};
-    std::sort(keyed.begin(), keyed.end());
-    std::vector<std::uint32_t> rows(e - b);
-    for (std::size_t j = 0; j < rows.size(); ++j) rows[j] = keyed[j].second;
-    keyed = {};
+    // queries share the grid's cell blocks; each row still depends on its point alone.
+    // The order comes from a bitmap over the slots (no sort).
+    const std::size_t slots = engine.grid_slots();
+    std::vector<std::uint64_t> mark((slots + 63) / 64, 0);
+    std::vector<std::uint32_t> rows;
+    rows.reserve(e - b);
+    std::vector<std::uint32_t> outside;
+    for (std::size_t i = b; i < e; ++i) {
+      const std::uint32_t s = engine.slot_of(i);
+      if (s == spatial::detail::GridKnn<float>::no_slot) {
+        outside.push_back(static_cast<std::uint32_t>(i));
+      } else {
+        mark[s >> 6] |= std::uint64_t{1} << (s & 63);
+      }
+    }
+    for (std::size_t w = 0; w < mark.size(); ++w)
+      for (std::uint64_t m = mark[w]; m; m &= m - 1)
+        rows.push_back(engine.point_of(64 * w + lowest_bit(m)));
+    rows.insert(rows.end(), outside.begin(), outside.end());
     constexpr std::size_t grain = 2048;
     exec::parallel_for(
         policy, e - b,

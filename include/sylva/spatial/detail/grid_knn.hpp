@@ -32,6 +32,7 @@
 /// an algorithm for finding nearest neighbors in Euclidean space", ACM TOMS 5(2).
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -282,9 +283,11 @@ public:
     if (buf.size() < 4 * k + 64) buf.resize(4 * k + 64);
     // cell of slot b
     std::size_t cell = static_cast<std::size_t>(std::upper_bound(start_.begin(), start_.end(), static_cast<std::uint32_t>(b)) - start_.begin()) - 1;
-    Scalar guess = std::numeric_limits<Scalar>::infinity();
+    // the first query starts from the last k-th distance of an earlier call (only a
+    // guess: the answers never depend on it), later ones from the previous query's
+    Scalar guess = last_kth_.load(std::memory_order_relaxed);
     // first threshold: alpha x the previous query's k-th squared distance, grown by
-    // `grow` while fewer than k points lie within it (measured: 84 % need one pass)
+    // `grow` while fewer than k points lie within it (measured: 73 % need one pass)
     constexpr double alpha = 1.25;
     constexpr float grow = 1.3f;
     std::size_t t = b;
@@ -306,9 +309,8 @@ public:
       std::uint32_t* cand_i = cand_d + (m + 8);  // their ids
       if (blk.d.size() < m) blk.d.resize(m);
       float* D = blk.d.data();  // the current query's distances to the segments computed so far
-      const std::size_t nseg = blk.seg.size();
-      if (blk.done.size() < nseg) blk.done.resize(nseg);
-      std::uint8_t* done = blk.done.data();
+      const std::size_t ncol = blk.col.size();
+      std::uint32_t cb[9], ce[9];  // per column, the block range whose distances are stored
       for (; t < qe; ++t) {
         const Scalar qx = x_[t], qy = y_[t], qz = z_[t];
         const std::uint32_t self = skip_self ? id_[t] : no_slot;
@@ -350,18 +352,23 @@ public:
         // only the segments it newly reaches
         Scalar lower = -1;
         std::size_t cnt = 0;
-        std::fill(done, done + nseg, std::uint8_t{0});
+        for (std::size_t ci = 0; ci < ncol; ++ci) cb[ci] = ce[ci] = blk.col[ci].b[1];
         for (int pass = 0; pass < 6 && !ok; ++pass) {
           const double thr_d = static_cast<double>(thr);
-          for (std::size_t si = 0; si < nseg; ++si) {
-            const auto& sg = blk.seg[si];
-            if (g[0][sg.o[0] + 1] + g[1][sg.o[1] + 1] + g[2][sg.o[2] + 1] > thr_d) continue;
-            if (done[si]) {
-              cnt = filter_stored(D, ID, sg.b, sg.e, lower, thr, self, cand_d, cand_i, cnt);
-            } else {
-              cnt = filter(X, Y, Z, ID, sg.b, sg.e, qx, qy, qz, thr, self, D, cand_d, cand_i, cnt);
-              done[si] = 1;
-            }
+          for (std::size_t ci = 0; ci < ncol; ++ci) {
+            // the cells of a column within reach are contiguous: the centre cell
+            // (z offset 0, the nearest) and those at -1 / +1 whose bound passes
+            const auto& c = blk.col[ci];
+            const double lxy = g[0][c.ox + 1] + g[1][c.oy + 1];
+            if (lxy > thr_d) continue;
+            const std::uint32_t lo = lxy + g[2][0] <= thr_d ? c.b[0] : c.b[1];
+            const std::uint32_t hi = lxy + g[2][2] <= thr_d ? c.e[2] : c.e[1];
+            // [cb, ce): distances computed by an earlier pass (all > lower there)
+            if (ce[ci] > cb[ci]) cnt = filter_stored(D, ID, cb[ci], ce[ci], lower, thr, self, cand_d, cand_i, cnt);
+            if (lo < cb[ci]) cnt = filter(X, Y, Z, ID, lo, cb[ci], qx, qy, qz, thr, self, D, cand_d, cand_i, cnt);
+            if (ce[ci] < hi) cnt = filter(X, Y, Z, ID, ce[ci], hi, qx, qy, qz, thr, self, D, cand_d, cand_i, cnt);
+            cb[ci] = lo;
+            ce[ci] = hi;
           }
           if (cnt >= k) {
             select_k(cand_d, cand_i, cnt, k, keys, ri, rd);
@@ -377,6 +384,7 @@ public:
         guess = static_cast<Scalar>(alpha * static_cast<double>(rd[k - 1]));
       }
     }
+    last_kth_.store(guess, std::memory_order_relaxed);
   }
 
 private:
@@ -396,12 +404,11 @@ private:
   struct Block {
     std::vector<float> x, y, z, d;
     std::vector<std::uint32_t> id;
-    std::vector<std::uint8_t> done;
-    struct Seg {
-      std::uint32_t b, e;
-      int o[3];  // cell offset from the block's centre cell, -1..1
+    struct Col {  // one column (x, y offset from the centre cell) of the block
+      std::uint32_t b[3], e[3];  // its cells at z offset -1, 0, +1 (empty when outside the grid)
+      int ox, oy;
     };
-    std::vector<Seg> seg;
+    std::vector<Col> col;
   };
   /// The points of the cells (cx ± 1, cy ± 1, cz ± 1) clipped to the grid, in blk.
   void gather(int cx, int cy, int cz, Block& blk) const {
@@ -409,7 +416,7 @@ private:
     blk.y.clear();
     blk.z.clear();
     blk.id.clear();
-    blk.seg.clear();
+    blk.col.clear();
     const int z0 = std::max(0, cz - 1), z1 = std::min(dim_[2] - 1, cz + 1);
     for (int y = std::max(0, cy - 1); y <= std::min(dim_[1] - 1, cy + 1); ++y)
       for (int x = std::max(0, cx - 1); x <= std::min(dim_[0] - 1, cx + 1); ++x) {
@@ -419,12 +426,18 @@ private:
         blk.y.insert(blk.y.end(), y_.begin() + a, y_.begin() + e);
         blk.z.insert(blk.z.end(), z_.begin() + a, z_.begin() + e);
         blk.id.insert(blk.id.end(), id_.begin() + a, id_.begin() + e);
-        std::uint32_t pos = static_cast<std::uint32_t>(blk.x.size() - (e - a));
-        for (int z = z0; z <= z1; ++z) {
-          const std::uint32_t len = start_[col + z + 1] - start_[col + z];
-          if (len) blk.seg.push_back({pos, pos + len, {x - cx, y - cy, z - cz}});
-          pos += len;
+        const std::uint32_t pos0 = static_cast<std::uint32_t>(blk.x.size() - (e - a));
+        typename Block::Col c;
+        c.ox = x - cx;
+        c.oy = y - cy;
+        std::uint32_t pos = pos0;
+        for (int oz = -1; oz <= 1; ++oz) {
+          const int z = cz + oz;
+          const std::uint32_t len = z < 0 || z >= dim_[2] ? 0 : start_[col + z + 1] - start_[col + z];
+          c.b[oz + 1] = pos;
+          c.e[oz + 1] = pos += len;
         }
+        if (pos > pos0) blk.col.push_back(c);
       }
     // NaN padding: the vector loops may read up to 3 points past a segment's end
     for (int j = 0; j < 4; ++j) {
@@ -651,6 +664,7 @@ private:
   std::vector<std::uint32_t> start_;
   std::vector<Scalar> x_, y_, z_;
   std::vector<std::uint32_t> id_, pt_, slot_;
+  mutable std::atomic<Scalar> last_kth_{std::numeric_limits<Scalar>::infinity()};  // see knn_range
 };
 
 }  // namespace detail
