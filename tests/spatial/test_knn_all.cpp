@@ -344,16 +344,24 @@ TEST_CASE("knn_all (grid path) equals the packed-metric brute force on planes, l
                           {"copies", many_copies(3000, 42)},           {"far outliers", far_outliers(3000, 43)},
                           {"stems and ground", stems_and_ground(3000, 44)}, {"uniform", oracle::uniform(3000, 45)},
                           {"clustered", oracle::clustered(3000, 46)},  {"tiny", oracle::uniform(70, 47)}};
-  for (const auto& c : clouds) {
-    for (std::size_t k : {1u, 8u, 20u}) {
-      for (bool ex : {false, true}) {
-        CAPTURE(c.name);
-        CAPTURE(k);
-        CAPTURE(ex);
-        check_against_brute(c.pts, k, ex);
+  // both vector paths of the grid's filter and selection: SSE2, and AVX2 where the
+  // CPU has it (the same rows either way)
+  for (bool avx2 : {false, true}) {
+    spatial::detail::GridKnn<float>::set_avx2(avx2);
+    CAPTURE(avx2);
+    if (avx2 && !spatial::detail::GridKnn<float>::avx2()) MESSAGE("no AVX2 on this CPU: SSE2 path only");
+    for (const auto& c : clouds) {
+      for (std::size_t k : {1u, 8u, 20u}) {
+        for (bool ex : {false, true}) {
+          CAPTURE(c.name);
+          CAPTURE(k);
+          CAPTURE(ex);
+          check_against_brute(c.pts, k, ex);
+        }
       }
     }
   }
+  spatial::detail::GridKnn<float>::set_avx2(true);
 }
 
 TEST_CASE("GridKnn certifies most queries itself, leaves far outliers to the tree, and is exact where it answers") {
@@ -367,7 +375,10 @@ TEST_CASE("GridKnn certifies most queries itself, leaves far outliers to the tre
                           {"stems and ground", stems_and_ground(4000, 52), false},
                           {"copies", many_copies(4000, 53), false}};
   const std::size_t k = 10;
+  for (const bool avx2 : {false, true})
   for (const auto& c : clouds) {
+    spatial::detail::GridKnn<float>::set_avx2(avx2);
+    CAPTURE(avx2);
     CAPTURE(c.name);
     spatial::KdTree<Pts> tree(c.pts);
     const spatial::detail::GridKnn<float> grid(tree.packed(), tree.order().data(), tree.size(), k);
@@ -411,4 +422,5 @@ TEST_CASE("GridKnn certifies most queries itself, leaves far outliers to the tre
     CHECK(ring_wrong == 0);
     CHECK(ring_ok > grid.slots() / 2);
   }
+  spatial::detail::GridKnn<float>::set_avx2(true);
 }

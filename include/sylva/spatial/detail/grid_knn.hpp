@@ -44,6 +44,14 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+// AVX2 variants of the distance filter and the rank selection, chosen at run time
+// (GCC/Clang on x86 built without -mavx2; the build's baseline is SSE2). Same float
+// operations, no FMA: the distances are bit-identical to the SSE2 and scalar ones.
+#if defined(__SSE2__) && (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__)) && \
+    !defined(SYLVA_NO_AVX2)
+#define SYLVA_GRID_AVX2 1
+#include <immintrin.h>
+#endif
 
 namespace sylva {
 namespace spatial {
@@ -302,11 +310,11 @@ public:
       gather(cx, cy, cz, blk);
       const int c[3] = {cx, cy, cz};
       const std::size_t m = blk.x.size();
-      if (buf.size() < m + 8) buf.resize(m + 8);
+      if (buf.size() < m + 16) buf.resize(m + 16);
       std::uint64_t* keys = buf.data();
-      if (cand.size() < 2 * (m + 8)) cand.resize(2 * (m + 8));
+      if (cand.size() < 2 * (m + 16)) cand.resize(2 * (m + 16));
       std::uint32_t* cand_d = cand.data();  // squared distances (float bits) of the candidates
-      std::uint32_t* cand_i = cand_d + (m + 8);  // their ids
+      std::uint32_t* cand_i = cand_d + (m + 16);  // their ids
       if (blk.d.size() < m) blk.d.resize(m);
       float* D = blk.d.data();  // the current query's distances to the segments computed so far
       const std::size_t ncol = blk.col.size();
@@ -365,8 +373,8 @@ public:
             const std::uint32_t hi = lxy + g[2][2] <= thr_d ? c.e[2] : c.e[1];
             // [cb, ce): distances computed by an earlier pass (all > lower there)
             if (ce[ci] > cb[ci]) cnt = filter_stored(D, ID, cb[ci], ce[ci], lower, thr, self, cand_d, cand_i, cnt);
-            if (lo < cb[ci]) cnt = filter(X, Y, Z, ID, lo, cb[ci], qx, qy, qz, thr, self, D, cand_d, cand_i, cnt);
-            if (ce[ci] < hi) cnt = filter(X, Y, Z, ID, ce[ci], hi, qx, qy, qz, thr, self, D, cand_d, cand_i, cnt);
+            if (lo < cb[ci]) cnt = filter_any(X, Y, Z, ID, lo, cb[ci], qx, qy, qz, thr, self, D, cand_d, cand_i, cnt);
+            if (ce[ci] < hi) cnt = filter_any(X, Y, Z, ID, ce[ci], hi, qx, qy, qz, thr, self, D, cand_d, cand_i, cnt);
             cb[ci] = lo;
             ce[ci] = hi;
           }
@@ -439,8 +447,8 @@ private:
         }
         if (pos > pos0) blk.col.push_back(c);
       }
-    // NaN padding: the vector loops may read up to 3 points past a segment's end
-    for (int j = 0; j < 4; ++j) {
+    // NaN padding: the vector loops may read up to 7 points past a segment's end
+    for (int j = 0; j < 8; ++j) {
       blk.x.push_back(std::numeric_limits<float>::quiet_NaN());
       blk.y.push_back(std::numeric_limits<float>::quiet_NaN());
       blk.z.push_back(std::numeric_limits<float>::quiet_NaN());
@@ -495,6 +503,79 @@ private:
     return cnt;
   }
 
+#if defined(SYLVA_GRID_AVX2)
+  /// filter with 8 points at a time (reads up to 7 entries past e).
+  __attribute__((target("avx2"))) static std::size_t filter_avx2(const float* X, const float* Y, const float* Z,
+                                                                 const std::uint32_t* ID, std::size_t b, std::size_t e,
+                                                                 float qx, float qy, float qz, float thr,
+                                                                 std::uint32_t self, float* D, std::uint32_t* cd,
+                                                                 std::uint32_t* ci, std::size_t cnt) {
+    const __m256 vx = _mm256_set1_ps(qx), vy = _mm256_set1_ps(qy), vz = _mm256_set1_ps(qz), vt = _mm256_set1_ps(thr);
+    for (std::size_t i = b; i < e; i += 8) {
+      const __m256 dx = _mm256_sub_ps(vx, _mm256_loadu_ps(X + i));
+      const __m256 dy = _mm256_sub_ps(vy, _mm256_loadu_ps(Y + i));
+      const __m256 dz = _mm256_sub_ps(vz, _mm256_loadu_ps(Z + i));
+      const __m256 dd = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), _mm256_mul_ps(dz, dz));
+      _mm256_storeu_ps(D + i, dd);
+      unsigned mask = static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(dd, vt, _CMP_LE_OQ)));
+      if (e - i < 8) mask &= (1u << (e - i)) - 1u;
+      if (mask) {
+        alignas(32) std::uint32_t db[8];
+        _mm256_store_si256(reinterpret_cast<__m256i*>(db), _mm256_castps_si256(dd));
+        do {
+          const unsigned j = static_cast<unsigned>(__builtin_ctz(mask));
+          mask &= mask - 1u;
+          const std::uint32_t id = ID[i + j];
+          cd[cnt] = db[j];
+          ci[cnt] = id;
+          cnt += id != self;
+        } while (mask);
+      }
+    }
+    return cnt;
+  }
+  /// ranks with 8 candidates at a time (rank has room for 8 V entries).
+  template <int V>
+  __attribute__((target("avx2"))) static void ranks_avx2(const std::uint32_t* cd, std::size_t n, std::uint32_t* rank) {
+    const __m256i* H = reinterpret_cast<const __m256i*>(cd);
+    __m256i acc[V];
+    for (int v = 0; v < V; ++v) acc[v] = _mm256_setzero_si256();
+    for (std::size_t j = 0; j < n; ++j) {
+      const __m256i hj = _mm256_set1_epi32(static_cast<int>(cd[j]));
+      for (int v = 0; v < V; ++v) acc[v] = _mm256_sub_epi32(acc[v], _mm256_cmpgt_epi32(_mm256_loadu_si256(H + v), hj));
+    }
+    for (int v = 0; v < V; ++v) _mm256_storeu_si256(reinterpret_cast<__m256i*>(rank) + v, acc[v]);
+  }
+#endif
+
+public:
+  /// Whether the AVX2 variants are used (the CPU has AVX2, unless set_avx2(false)).
+  static bool avx2() { return avx2_flag().load(std::memory_order_relaxed); }
+  /// Chooses the SSE2 (false) or, where the CPU has it, the AVX2 (true) variants; for
+  /// tests and measurements (the answers are identical).
+  static void set_avx2(bool on) { avx2_flag().store(on && cpu_has_avx2(), std::memory_order_relaxed); }
+
+private:
+  static bool cpu_has_avx2() {
+#if defined(SYLVA_GRID_AVX2)
+    return __builtin_cpu_supports("avx2");
+#else
+    return false;
+#endif
+  }
+  static std::atomic<bool>& avx2_flag() {
+    static std::atomic<bool> on{cpu_has_avx2()};
+    return on;
+  }
+  static std::size_t filter_any(const float* X, const float* Y, const float* Z, const std::uint32_t* ID, std::size_t b,
+                                std::size_t e, float qx, float qy, float qz, float thr, std::uint32_t self, float* D,
+                                std::uint32_t* cd, std::uint32_t* ci, std::size_t cnt) {
+#if defined(SYLVA_GRID_AVX2)
+    if (avx2()) return filter_avx2(X, Y, Z, ID, b, e, qx, qy, qz, thr, self, D, cd, ci, cnt);
+#endif
+    return filter(X, Y, Z, ID, b, e, qx, qy, qz, thr, self, D, cd, ci, cnt);
+  }
+
   /// Like filter, from the distances D[b, e) stored by an earlier filter of the same
   /// query: appends the points with lower < d <= thr.
   static std::size_t filter_stored(const float* D, const std::uint32_t* ID, std::size_t b, std::size_t e, float lower,
@@ -546,14 +627,26 @@ private:
   /// before it (branch-free, 4 compares at a time; equal distances, rare, take the
   /// path below), and it is written at that rank; more than that many
   /// (a loose first threshold): nth_element on 64-bit keys, then a sort of k.
-  /// cd and ci need room for 3 entries past n (padding); keys for n entries.
+  /// cd and ci need room for 7 entries past n (vector reads); keys for n entries.
   static void select_k(std::uint32_t* cd, std::uint32_t* ci, std::size_t n, std::size_t k, std::uint64_t* keys,
                        std::uint32_t* ri, float* rd) {
 #if defined(__SSE2__)
     if (n <= rank_max) {
       const std::size_t n4 = (n + 3) & ~std::size_t{3};
-      for (std::size_t j = n; j < n4; ++j) cd[j] = 0x7fffffffu;  // after every candidate
-      alignas(16) std::uint32_t rank[rank_max];
+      alignas(32) std::uint32_t rank[rank_max];
+#if defined(SYLVA_GRID_AVX2)
+      if (avx2()) {
+        const std::size_t n8 = (n + 7) & ~std::size_t{7};
+        switch (n8 / 8) {
+#define SYLVA_GRID_RANK8(V) \
+  case V: ranks_avx2<V>(cd, n, rank); break;
+          SYLVA_GRID_RANK8(1) SYLVA_GRID_RANK8(2) SYLVA_GRID_RANK8(3) SYLVA_GRID_RANK8(4)
+          SYLVA_GRID_RANK8(5) SYLVA_GRID_RANK8(6) SYLVA_GRID_RANK8(7) SYLVA_GRID_RANK8(8)
+#undef SYLVA_GRID_RANK8
+          default: break;
+        }
+      } else
+#endif
       switch (n4 / 4) {
 #define SYLVA_GRID_RANK(V) \
   case V: ranks<V>(cd, n, rank); break;
