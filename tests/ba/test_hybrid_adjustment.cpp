@@ -7,6 +7,7 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <random>
 
@@ -366,4 +367,70 @@ TEST_CASE("HybridAdjustment: tie points no position fits are rejected after the 
   ba::HybridAdjustmentOptions bad = o;
   bad.reject_after_alignment_sigma = -1.0;
   CHECK(sylva::test::error_of([&] { ba::HybridAdjustment(b, bad); }).find("reject_after_alignment_sigma must be >= 0") != std::string::npos);
+}
+
+TEST_CASE("HybridAdjustment: the start gate re-seeds runaway tie points at the median range and they converge onto the truth") {
+  // leaf-on block triangulated from the GNSS poses; 8 tie points (>= 3 views) planted as
+  // runaways: moved along their first ray to 6x their distance from that camera (where
+  // a near-parallel or mismatched intersection puts them: bench_ba_results.md, session 5).
+  // Oracle: the simulated truth (the plain alignment's block offset from the GNSS bias is
+  // common to all tie points, so a planted point counts as back when its error is within
+  // 1 m of the median error of the others).
+  const Case& c = simulated("leaf-on");
+  ba::ImageBlock start = ba::block_from_blocks_exchange(c.be);
+  for (auto& t : start.tie_points) {
+    Eigen::Vector3d X;
+    if (ba::triangulate(start, t, X)) t.X_m = X, t.has_position = true;
+  }
+  std::vector<std::size_t> planted;
+  for (std::size_t t = 0; t < start.tie_points.size() && planted.size() < 8; t += 89) {
+    auto& tp = start.tie_points[t];
+    if (tp.observations.size() < 3) continue;
+    const Eigen::Vector3d C0 = start.photos[static_cast<std::size_t>(tp.observations.front().photo)].pose.centre_m;
+    tp.X_m = C0 + 6.0 * (tp.X_m - C0);
+    planted.push_back(t);
+  }
+  REQUIRE(planted.size() == 8);
+  ba::HybridAdjustmentOptions o;
+  o.sigma_px = c.sigma_px;
+  o.threads = 2;
+  o.use_lidar = false;
+  o.outer_iterations = 0;
+  o.triangulate_initial = false;        // start from the planted positions
+  o.reject_after_alignment_sigma = 0.0;  // the gate alone
+  const auto err = [&](const ba::ImageBlock& b, std::size_t t) {
+    return (b.origin_world_m + b.tie_points[t].X_m - (c.org + c.blk.tie_points[t].position_map_m)).norm();
+  };
+  const auto run = [&](bool gate, ba::ImageBlock& b) {
+    ba::HybridAdjustmentOptions oo = o;
+    if (!gate) oo.min_ray_angle_deg = oo.max_range_ratio = 0.0;
+    return ba::HybridAdjustment(b, oo).run();
+  };
+  ba::ImageBlock b_on = start, b_off = start;
+  const auto on = run(true, b_on), off = run(false, b_off);
+  std::vector<double> others;
+  for (std::size_t t = 0; t < start.tie_points.size(); ++t)
+    if (std::find(planted.begin(), planted.end(), t) == planted.end()) others.push_back(err(b_on, t));
+  std::nth_element(others.begin(), others.begin() + static_cast<std::ptrdiff_t>(others.size() / 2), others.end());
+  const double med = others[others.size() / 2];
+  double worst_on = 0.0, worst_off = 0.0;
+  for (std::size_t t : planted) worst_on = std::max(worst_on, err(b_on, t)), worst_off = std::max(worst_off, err(b_off, t));
+  MESSAGE("gate on: " << on.reseeded_tie_points << " re-seeded at the median range " << on.median_range_m << " m, planted ones at most "
+                      << worst_on << " m from truth (others' median " << med << " m), RMS " << on.after_alignment.rms_reprojection_px
+                      << " px, " << on.alignment_iterations << " LM its; gate off: planted ones at most " << worst_off << " m, RMS "
+                      << off.after_alignment.rms_reprojection_px << " px, " << off.alignment_iterations << " LM its");
+  CHECK(on.reseeded_tie_points >= planted.size());
+  CHECK(on.reseeded_tie_points <= planted.size() + 2);  // the planted ones, hardly any other
+  CHECK(on.median_range_m > 80.0);                      // flying height 100 m over a canopy
+  CHECK(on.median_range_m < 130.0);
+  CHECK(worst_on < med + 1.0);
+  CHECK(std::abs(on.after_alignment.rms_reprojection_px / c.sigma_px - 1.0) < 0.10);
+  CHECK(off.reseeded_tie_points == 0);
+  ba::ImageBlock b = start;
+  ba::HybridAdjustmentOptions bad = o;
+  bad.max_range_ratio = 0.5;
+  CHECK(sylva::test::error_of([&] { ba::HybridAdjustment(b, bad); }).find("max_range_ratio must be 0 (off) or >= 1") != std::string::npos);
+  bad = o;
+  bad.min_ray_angle_deg = -1.0;
+  CHECK(sylva::test::error_of([&] { ba::HybridAdjustment(b, bad); }).find("min_ray_angle_deg must be in [0, 90)") != std::string::npos);
 }

@@ -12,10 +12,12 @@
 //   same problem with the same number of LM iterations, totals and peak RSS (getrusage),
 //   and the CPU seconds (all threads) of run() and extrapolated to 20 outer iterations
 //   (load-independent: on an idle 2-core machine wall ~ cpu / 2 .. cpu).
+//   --tri-only: only the start geometry (tie points triangulated from the initial poses, by max ray angle, vs the truth);
 //   --autodiff: the autodiff ReprojectionError instead of the analytic Jacobian;
 //   --max-cg C: conjugate-gradient iterations per LM step (ITERATIVE_SCHUR);
 //   --implicit-schur: ITERATIVE_SCHUR applies S through the Jacobian (default: explicit S);
-//   --eta E: CG accuracy per LM step (Ceres' eta); --gross-px G: gross_initial_px; --reject-sigma K: reject_after_alignment_sigma.
+//   --eta E: CG accuracy per LM step (Ceres' eta); --gross-px G: gross_initial_px; --reject-sigma K: reject_after_alignment_sigma;
+//   --min-ray-deg A, --max-range-ratio Q: the start gate (min_ray_angle_deg, max_range_ratio; 0 = off).
 //   stderr: per solve, Ceres' time split (preprocess / residuals / Jacobians / linear solver);
 //   after run(): the distribution of the final reprojection errors |e| (px, observations in
 //   oriented photos, tie points left out by --gross-px excluded), the RMS of all and of
@@ -61,10 +63,11 @@ int main(int argc, char** argv) {
   std::vector<int> sizes;
   int outer = 5, threads = 2, warm_its = ba::HybridAdjustmentOptions{}.warm_solver_max_iterations, align_its = 100, iterative_above = 3000;
   double tie_density = 0.5, mean_views = 0.0;
-  bool autodiff = false, implicit_schur = false;
+  bool autodiff = false, implicit_schur = false, tri_only = false;
   int max_cg = ba::HybridAdjustmentOptions{}.max_linear_solver_iterations;
   double eta = ba::HybridAdjustmentOptions{}.iterative_eta, gross_px = ba::HybridAdjustmentOptions{}.gross_initial_px,
-         reject_sigma = ba::HybridAdjustmentOptions{}.reject_after_alignment_sigma;
+         reject_sigma = ba::HybridAdjustmentOptions{}.reject_after_alignment_sigma, min_ray_deg = ba::HybridAdjustmentOptions{}.min_ray_angle_deg,
+         max_range_ratio = ba::HybridAdjustmentOptions{}.max_range_ratio;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--outer" && i + 1 < argc) outer = std::atoi(argv[++i]);
@@ -75,10 +78,13 @@ int main(int argc, char** argv) {
     else if (a == "--iterative-above" && i + 1 < argc) iterative_above = std::atoi(argv[++i]);
     else if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
     else if (a == "--autodiff") autodiff = true;
+    else if (a == "--tri-only") tri_only = true;
     else if (a == "--implicit-schur") implicit_schur = true;
     else if (a == "--eta" && i + 1 < argc) eta = std::atof(argv[++i]);
     else if (a == "--gross-px" && i + 1 < argc) gross_px = std::atof(argv[++i]);
     else if (a == "--reject-sigma" && i + 1 < argc) reject_sigma = std::atof(argv[++i]);
+    else if (a == "--min-ray-deg" && i + 1 < argc) min_ray_deg = std::atof(argv[++i]);
+    else if (a == "--max-range-ratio" && i + 1 < argc) max_range_ratio = std::atof(argv[++i]);
     else if (a == "--max-cg" && i + 1 < argc) max_cg = std::atoi(argv[++i]);
     else sizes.push_back(std::atoi(a.c_str()));
   }
@@ -98,7 +104,7 @@ int main(int argc, char** argv) {
     const auto t0 = std::chrono::steady_clock::now();
     const sim::Scene scene = sim::make_scene(pr.scene, 9);
     ba::ImageBlock block;
-    std::vector<Eigen::Vector3d> truth;
+    std::vector<Eigen::Vector3d> truth, truth_centre;
     std::size_t nphotos = 0, ntie = 0, nobs = 0;
     {
       const sim::PhotoBlock blk = sim::simulate_photo_block(exec::par{static_cast<unsigned>(threads)}, scene, pr.photo_block, 9);
@@ -107,6 +113,7 @@ int main(int argc, char** argv) {
       block = ba::block_from_blocks_exchange(be);
       truth.clear();  // tie-point truth in the block's local frame (same order)
       for (const auto& t : blk.tie_points) truth.push_back(t.position_map_m + scene.origin_world_m() - block.origin_world_m);
+      for (const auto& p : blk.photos) truth_centre.push_back(p.pose_true.centre_m + scene.origin_world_m() - block.origin_world_m);
     }
     std::vector<Eigen::Vector3d> lidar;
     const Box2d area = scene.area();
@@ -116,6 +123,66 @@ int main(int argc, char** argv) {
     const double sim_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::fprintf(stderr, "bench_ba: %zu photos, %zu tie points, %zu observations (%.2f per tie point), %zu LiDAR points simulated in %.1f s\n",
                  nphotos, ntie, nobs, double(nobs) / std::max<std::size_t>(1, ntie), lidar.size(), sim_s);
+    {  // the starting geometry: tie points triangulated from the GNSS/IMU poses vs the truth, by ray angle and range
+      constexpr int nb = 7;
+      const double edges_deg[nb] = {0.5, 1, 2, 4, 8, 16, 1e9};
+      std::size_t n[nb] = {}, far20[nb] = {}, far100[nb] = {}, failed = 0;
+      std::vector<double> range;
+      std::vector<std::pair<double, double>> rr;  // (range / truth range of the first view, error m)
+      for (std::size_t ti = 0; ti < block.tie_points.size(); ++ti) {
+        const auto& t = block.tie_points[ti];
+        Eigen::Vector3d X;
+        if (!ba::triangulate(block, t, X)) {
+          ++failed;
+          continue;
+        }
+        const double a = ba::max_ray_angle_rad(block, t) * 180.0 / M_PI;
+        int k = 0;
+        while (a >= edges_deg[k]) ++k;
+        const double err = (X - truth[ti]).norm();
+        ++n[k], far20[k] += err > 20.0, far100[k] += err > 100.0;
+        const ba::BlockPhoto& p0 = block.photos[static_cast<std::size_t>(t.observations.front().photo)];
+        rr.emplace_back((X - p0.pose.centre_m).norm() / (truth[ti] - p0.pose.centre_m).norm(), err);
+        if (err > 100.0 && far100[k] <= 3) {
+          double worst = 0.0;
+          for (const auto& ob : t.observations) {
+            const ba::BlockPhoto& ph = block.photos[static_cast<std::size_t>(ob.photo)];
+            Eigen::Vector2d uv;
+            worst = std::max(worst, ba::project(ph.pose, block.groups[static_cast<std::size_t>(ph.group)], X, uv) ? (uv - ob.xy_px).norm() : 1e9);
+          }
+          std::fprintf(stderr, "  start: tie point %zu, %zu views, max ray angle %.1f deg, %.0f m from truth, range %.0f m (truth %.0f m), worst %.0f px; views:", ti,
+                       t.observations.size(), a, err, (X - p0.pose.centre_m).norm(), (truth[ti] - p0.pose.centre_m).norm(), worst);
+          for (const auto& ob : t.observations) {
+            const ba::BlockPhoto& ph = block.photos[static_cast<std::size_t>(ob.photo)];
+            const Eigen::Vector3d& Ct = truth_centre[static_cast<std::size_t>(ob.photo)];
+            std::fprintf(stderr, " [%d: C %.0f %.0f %.0f (truth %.0f %.0f %.0f), uv %.0f %.0f]", ph.id, ph.pose.centre_m.x(), ph.pose.centre_m.y(), ph.pose.centre_m.z(),
+                         Ct.x(), Ct.y(), Ct.z(), ob.xy_px.x(), ob.xy_px.y());
+          }
+          std::fprintf(stderr, " truth %.0f %.0f %.0f\n", truth[ti].x(), truth[ti].y(), truth[ti].z());
+        }
+      }
+      std::size_t ghost_obs = 0, ghost_pts = 0, ghost_far = 0;
+      for (std::size_t ti = 0; ti < block.tie_points.size(); ++ti) {
+        bool g = false;
+        for (const auto& ob : block.tie_points[ti].observations) {
+          const ba::BlockPhoto& ph = block.photos[static_cast<std::size_t>(ob.photo)];
+          const Eigen::Vector3d d = ph.pose.R_cam_world * (truth[ti] - truth_centre[static_cast<std::size_t>(ob.photo)]);
+          const bool out = !(d.z() > 0.0) || std::atan2(d.head<2>().norm(), d.z()) > 50.0 * M_PI / 180.0;  // half-diagonal FOV ~37 deg
+          ghost_obs += out, g |= out;
+        }
+        ghost_pts += g;
+        Eigen::Vector3d X;
+        if (g && ba::triangulate(block, block.tie_points[ti], X) && (X - truth[ti]).norm() > 100.0) ++ghost_far;
+      }
+      std::fprintf(stderr, "  start: %zu observations of %zu tie points see their true point > 50 deg off the optical axis (outside the field of view; %zu of those tie points triangulate > 100 m off)\n",
+                   ghost_obs, ghost_pts, ghost_far);
+      std::fprintf(stderr, "  start: %zu not triangulated; max ray angle (deg) bins <0.5 <1 <2 <4 <8 <16 >=16:", failed);
+      for (int k = 0; k < nb; ++k) std::fprintf(stderr, " %zu (%zu > 20 m, %zu > 100 m)", n[k], far20[k], far100[k]);
+      std::size_t deep3 = 0, deep3_far = 0, far100_all = 0;
+      for (const auto& [ratio, err] : rr) deep3 += ratio > 3.0, deep3_far += ratio > 3.0 && err > 100.0, far100_all += err > 100.0;
+      std::fprintf(stderr, "\n  start: %zu tie points > 100 m from truth; %zu at > 3x their true range (%zu of them > 100 m off)\n", far100_all, deep3, deep3_far);
+      if (tri_only) continue;
+    }
     ba::HybridAdjustmentOptions o;
     o.sigma_px = pr.photo_block.pixel_sigma_px;
     o.outer_iterations = outer;
@@ -129,6 +196,8 @@ int main(int argc, char** argv) {
     o.iterative_eta = eta;
     o.gross_initial_px = gross_px;
     o.reject_after_alignment_sigma = reject_sigma;
+    o.min_ray_angle_deg = min_ray_deg;
+    o.max_range_ratio = max_range_ratio;
     const auto tr = std::chrono::steady_clock::now();
     ba::HybridAdjustment h(block, o);
     h.set_lidar(lidar);
@@ -141,8 +210,9 @@ int main(int argc, char** argv) {
                     t.residual_seconds, t.jacobian_seconds, t.linear_solver_seconds, t.linear_solver_iterations, t.unsuccessful_steps);
       return std::string(buf);
     };
-    std::fprintf(stderr, "  alignment: %.1f s wall, %.1f s cpu, %d LM its [%s]; %zu gross tie points left out, %zu rejected after it; reproj %.3f px before, %.3f px after\n",
-                 r.alignment_seconds, r.alignment_cpu_seconds, r.alignment_iterations, split(r.alignment_times).c_str(), r.gross_tie_points, r.rejected_tie_points,
+    std::fprintf(stderr, "  alignment: %.1f s wall, %.1f s cpu, %d LM its (%d before the rejection, %s) [%s]; %zu re-seeded (median range %.1f m), %zu gross tie points left out, %zu rejected after it; reproj %.3f px before, %.3f px after\n",
+                 r.alignment_seconds, r.alignment_cpu_seconds, r.alignment_iterations, r.alignment_phase1_iterations,
+                 r.alignment_converged ? "converged" : "NOT converged: cap", split(r.alignment_times).c_str(), r.reseeded_tie_points, r.median_range_m, r.gross_tie_points, r.rejected_tie_points,
                  r.initial.rms_reprojection_px, r.after_alignment.rms_reprojection_px);
     {  // distribution of the final reprojection errors (px, per observation, |du, dv|)
       std::vector<double> e;

@@ -15,6 +15,7 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <string>
@@ -186,6 +187,23 @@ inline bool triangulate(const ImageBlock& b, const BlockTiePoint& t, Eigen::Vect
   if (!(es.eigenvalues()(0) > 1e-10 * es.eigenvalues()(2))) return false;
   X = A.ldlt().solve(rhs);
   return X.allFinite();
+}
+
+/// @brief The strength of a tie point's intersection: the largest angle between two of
+///        its viewing rays (measurements unprojected through the current poses), rad.
+///        Near 0 the rays are near-parallel and the depth along them is undetermined
+///        (a small pose error moves the intersection by hundreds of metres). O(views²).
+inline double max_ray_angle_rad(const ImageBlock& b, const BlockTiePoint& t) {
+  std::vector<Eigen::Vector3d> d;
+  d.reserve(t.observations.size());
+  for (const auto& o : t.observations) {
+    const BlockPhoto& p = b.photos[static_cast<std::size_t>(o.photo)];
+    d.push_back(unproject(p.pose, b.groups[static_cast<std::size_t>(p.group)], o.xy_px).normalized());
+  }
+  double min_cos = 1.0;
+  for (std::size_t i = 0; i < d.size(); ++i)
+    for (std::size_t j = i + 1; j < d.size(); ++j) min_cos = std::min(min_cos, d[i].dot(d[j]));
+  return std::acos(std::max(-1.0, std::min(1.0, min_cos)));
 }
 
 }  // namespace sylva::ba

@@ -118,7 +118,9 @@ struct HybridAdjustmentOptions {
   std::vector<int> fixed_groups;      ///< photogroups (indices) whose intrinsics + distortion are held
   bool triangulate_initial = true;    ///< re-triangulate the tie points from the initial poses first
   bool initial_alignment = true;      ///< plain BA before the outer iterations ("after initial alignment")
-  int initial_max_iterations = 100;   ///< LM iterations of the initial alignment
+  /// LM iterations of the initial alignment, a cap (both phases together, see
+  /// reject_after_alignment_sigma); the alignment otherwise stops on function_tolerance.
+  int initial_max_iterations = 100;
   int solver_max_iterations = 25;     ///< LM iterations per outer iteration (the first one)
   /// LM iterations of outer iterations 2, 3, ... (warm start: the previous solution is
   /// close); 0 = solver_max_iterations. The default 5 keeps the tests' settling criteria (1 cm by
@@ -138,15 +140,28 @@ struct HybridAdjustmentOptions {
   /// (held, no residuals): a near-degenerate two-ray triangulation from GNSS poses
   /// otherwise breaks the first solve. px.
   double gross_initial_px = 1000.0;
-  /// after the initial alignment, tie points whose worst reprojection error is still above
-  /// this many σ_px are left out (held, residuals removed) and the alignment continues
-  /// (≤ initial_max_iterations more LM iterations): tie points triangulated from GNSS-only
-  /// poses with near-parallel rays can start hundreds of metres deep, where the cost along
-  /// depth is flat, and stay there (bench_ba_results.md, session 5: 38 of 208,957 at 2,080
-  /// photos carried the RMS from 0.47 to 1.13 px). Skipped when more than 1 % of the
-  /// active tie points exceed it (the alignment has not converged, e.g. a small
-  /// initial_max_iterations: rejecting then would drop good points). 0: off. Needs
-  /// initial_alignment.
+  /// Start gate against runaway tie points: a tie point whose starting position is weakly
+  /// determined — the largest angle between its viewing rays (through the initial poses)
+  /// below `min_ray_angle_deg`, or farther than `max_range_ratio` × the median
+  /// camera-to-tie-point distance from one of its cameras — is re-seeded at that median
+  /// distance along its rays (the mean of C_i + r_med d_i) before the alignment (tie
+  /// points behind a camera are gross_initial_px's case, not re-seeded). Near-parallel rays from GNSS-only poses (σ of metres, degrees)
+  /// otherwise place a tie point hundreds of metres deep, where the cost along depth is
+  /// flat and LM never brings it back (bench_ba_results.md, session 5). 0 turns that test
+  /// off. The paper-free default: 2° (a 13.5 m baseline at 100 m subtends 7.7°), 3x.
+  double min_ray_angle_deg = 2.0;
+  double max_range_ratio = 3.0;       ///< see min_ray_angle_deg; 0: off
+  /// The initial alignment runs in two phases: phase 1 until Ceres converges or until the
+  /// tie points whose worst reprojection error is above this many σ_px are ≤ 1 % of the
+  /// active ones and their count has stopped falling (≤ 5 % over 3 successful LM steps);
+  /// those tie points are then left out (held, residuals removed) and phase 2 runs to
+  /// convergence (together ≤ initial_max_iterations LM iterations). What no position fits
+  /// is a tie point with a mismatched measurement: in the simulated blocks, a point seen
+  /// through the lens distortion's fold-back > 60° off axis (bench_ba_results.md, session
+  /// 5: 38 of 208,957 tie points at 2,080 photos carried the RMS from 0.47 to 1.13 px).
+  /// Nothing is left out when more than 1 % exceed it (not converged, e.g. a small
+  /// initial_max_iterations: rejecting then would drop good points). 0: off (one phase).
+  /// Needs initial_alignment.
   double reject_after_alignment_sigma = 10.0;
   /// true: ReprojectionErrorAnalytic (hand-derived Jacobian, ~3x cheaper per
   /// evaluation); false: the autodiff ReprojectionError (same residuals and Jacobians
@@ -173,6 +188,8 @@ struct SolveTimes {
   double linear_solver_seconds = 0.0; ///< Schur elimination + factorisation / CG + back substitution
   int linear_solver_iterations = 0;   ///< Σ over LM steps (CG iterations for ITERATIVE_SCHUR, 1 per step otherwise)
   int unsuccessful_steps = 0;         ///< LM steps rejected (cost not decreased, or an evaluation failed)
+  bool converged = false;             ///< Ceres stopped on a tolerance (CONVERGENCE), not on the iteration cap
+  double final_cost = 0.0;            ///< Ceres' ½ Σ ρ(‖r‖²) at the end
 };
 
 /// Fit statistics of the block at one moment.
@@ -210,9 +227,13 @@ struct HybridAdjustmentResult {
   std::vector<char> oriented;         ///< per photo: 1 when it took part (>= min_photo_observations)
   double alignment_seconds = 0.0;
   double alignment_cpu_seconds = 0.0; ///< process CPU time (std::clock, all threads) of the initial alignment
-  int alignment_iterations = 0;       ///< LM iterations of the initial alignment
+  int alignment_iterations = 0;       ///< LM iterations of the initial alignment (both phases)
+  int alignment_phase1_iterations = 0;  ///< of which before the rejection (reject_after_alignment_sigma)
+  bool alignment_converged = false;   ///< the alignment's last solve stopped on Ceres' tolerances, not the cap
   SolveTimes alignment_times;         ///< breakdown of alignment_seconds
   std::size_t gross_tie_points = 0;   ///< tie points left out by gross_initial_px
+  std::size_t reseeded_tie_points = 0;  ///< tie points re-seeded by the start gate (min_ray_angle_deg, max_range_ratio)
+  double median_range_m = 0.0;        ///< the start gate's median camera-to-tie-point distance, m
   std::size_t rejected_tie_points = 0;  ///< tie points left out by reject_after_alignment_sigma
   bool converged = false;             ///< settled by the last iteration
   std::string message;
@@ -272,6 +293,10 @@ public:
     if (!(o_.gate_m > 0.0)) fail("HybridAdjustment: gate_m must be > 0, got ", o_.gate_m);
     if (!(o_.reject_after_alignment_sigma >= 0.0))
       fail("HybridAdjustment: reject_after_alignment_sigma must be >= 0, got ", o_.reject_after_alignment_sigma);
+    if (!(o_.min_ray_angle_deg >= 0.0 && o_.min_ray_angle_deg < 90.0))
+      fail("HybridAdjustment: min_ray_angle_deg must be in [0, 90), got ", o_.min_ray_angle_deg);
+    if (!(o_.max_range_ratio == 0.0 || o_.max_range_ratio >= 1.0))
+      fail("HybridAdjustment: max_range_ratio must be 0 (off) or >= 1, got ", o_.max_range_ratio);
     if (!(o_.gross_initial_px > 0.0)) fail("HybridAdjustment: gross_initial_px must be > 0, got ", o_.gross_initial_px);
     if (!(o_.sigma_px > 0.0)) fail("HybridAdjustment: sigma_px must be > 0, got ", o_.sigma_px);
     if (!(o_.sigma_gnss_m.minCoeff() > 0.0)) fail("HybridAdjustment: every sigma_gnss_m must be > 0");
@@ -304,6 +329,7 @@ public:
         Eigen::Vector3d X;
         if (triangulate(b_, t, X)) t.X_m = X, t.has_position = true;
       }
+    start_gate(res);
     for (std::size_t t = 0; t < b_.tie_points.size(); ++t)
       if (!b_.tie_points[t].has_position) fail("HybridAdjustment: tie point ", t, " has no position and cannot be triangulated");
     load();
@@ -313,18 +339,28 @@ public:
     const auto t0 = clock::now();
     const std::clock_t c0 = std::clock();
     if (o_.initial_alignment) {
-      res.alignment_iterations = solve(o_.initial_max_iterations, &res.alignment_times);
-      if (o_.reject_after_alignment_sigma > 0.0) {
-        res.rejected_tie_points = reject(o_.reject_after_alignment_sigma * o_.sigma_px);
-        if (res.rejected_tie_points > 0) {
+      // phase 1: until converged, or until the tie points no position fits stand out (see
+      // UntilOutliersSettle); then they are left out and phase 2 converges without them
+      const bool rejecting = o_.reject_after_alignment_sigma > 0.0;
+      UntilOutliersSettle settle;
+      settle.h = this;
+      settle.px = o_.reject_after_alignment_sigma * o_.sigma_px;
+      res.alignment_iterations = solve(o_.initial_max_iterations, &res.alignment_times, rejecting ? &settle : nullptr);
+      res.alignment_phase1_iterations = res.alignment_iterations;
+      if (rejecting) {
+        res.rejected_tie_points = reject(settle.px);
+        const int left = o_.initial_max_iterations - (settle.stopped ? res.alignment_iterations : 0);
+        if ((res.rejected_tie_points > 0 || settle.stopped) && left > 0) {
           SolveTimes t2;
-          res.alignment_iterations += solve(o_.initial_max_iterations, &t2);
+          res.alignment_iterations += solve(left, &t2);
           SolveTimes& a = res.alignment_times;
           a.preprocessor_seconds += t2.preprocessor_seconds, a.residual_seconds += t2.residual_seconds;
           a.jacobian_seconds += t2.jacobian_seconds, a.linear_solver_seconds += t2.linear_solver_seconds;
           a.linear_solver_iterations += t2.linear_solver_iterations, a.unsuccessful_steps += t2.unsuccessful_steps;
+          a.converged = t2.converged, a.final_cost = t2.final_cost;
         }
       }
+      res.alignment_converged = res.alignment_times.converged;
     }
     res.alignment_seconds = std::chrono::duration<double>(clock::now() - t0).count();
     res.alignment_cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
@@ -384,6 +420,60 @@ public:
   }
 
 private:
+  /// The start gate (see HybridAdjustmentOptions::min_ray_angle_deg): re-seeds weakly
+  /// determined tie points at the median camera-to-tie-point distance along their rays.
+  /// O(observations + Σ views²), parallel over tie points.
+  void start_gate(HybridAdjustmentResult& res) {
+    const bool by_angle = o_.min_ray_angle_deg > 0.0, by_range = o_.max_range_ratio > 0.0;
+    if (!by_angle && !by_range) return;
+    const std::size_t n = b_.tie_points.size();
+    const double min_angle = o_.min_ray_angle_deg * M_PI / 180.0;
+    std::vector<char> weak(n, 0);
+    std::vector<float> range(n, -1.0f);  // per tie point: its largest camera distance (−1: no position)
+    exec::parallel_for(
+        policy(), n,
+        [&](std::size_t i0, std::size_t i1) {
+          for (std::size_t t = i0; t < i1; ++t) {
+            const BlockTiePoint& tp = b_.tie_points[t];
+            if (!tp.has_position) continue;
+            double r = 0.0;
+            bool behind = false;
+            for (const auto& ob : tp.observations) {
+              const BlockPhoto& ph = b_.photos[static_cast<std::size_t>(ob.photo)];
+              r = std::max(r, (tp.X_m - ph.pose.centre_m).norm());
+              behind |= !((ph.pose.R_cam_world * (tp.X_m - ph.pose.centre_m)).z() > 0.0);
+            }
+            if (behind) continue;  // not a near-parallel intersection: gross_initial_px's case
+            range[t] = static_cast<float>(r);
+            if (by_angle && max_ray_angle_rad(b_, tp) < min_angle) weak[t] = 1;
+          }
+        },
+        256);
+    std::vector<float> good;
+    good.reserve(n);
+    for (std::size_t t = 0; t < n; ++t)
+      if (!weak[t] && range[t] >= 0.0f) good.push_back(range[t]);
+    if (good.empty()) return;  // nothing to take the typical distance from
+    std::nth_element(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(good.size() / 2), good.end());
+    const double r_med = good[good.size() / 2];
+    res.median_range_m = r_med;
+    std::size_t k = 0;
+    for (std::size_t t = 0; t < n; ++t) {
+      if (by_range && range[t] > o_.max_range_ratio * r_med) weak[t] = 1;  // range[t] < 0: behind or none, never weak
+      if (!weak[t]) continue;
+      BlockTiePoint& tp = b_.tie_points[t];
+      Eigen::Vector3d X = Eigen::Vector3d::Zero();
+      for (const auto& ob : tp.observations) {
+        const BlockPhoto& ph = b_.photos[static_cast<std::size_t>(ob.photo)];
+        X += ph.pose.centre_m + r_med * unproject(ph.pose, b_.groups[static_cast<std::size_t>(ph.group)], ob.xy_px);
+      }
+      tp.X_m = X / static_cast<double>(tp.observations.size());
+      tp.has_position = true;
+      ++k;
+    }
+    res.reseeded_tie_points = k;
+  }
+
   void load() {
     std::vector<int> nobs(b_.photos.size(), 0);
     for (const auto& t : b_.tie_points)
@@ -503,25 +593,9 @@ private:
   /// Leaves out (removes the residuals of, holds) every active tie point whose worst
   /// reprojection error over its oriented photos is above `px`. Returns the count. O(obs).
   std::size_t reject(double px) {
-    std::vector<char> bad_t(points_.size(), 0);
-    std::size_t n = 0, n_active = 0;
-    for (std::size_t t = 0; t < points_.size(); ++t) {
-      if (!active_[t]) continue;
-      ++n_active;
-      bool bad = false;
-      for (const auto& ob : b_.tie_points[t].observations) {
-        const auto i = static_cast<std::size_t>(ob.photo);
-        if (!oriented_[i]) continue;
-        double uv[2];
-        if (!project(poses_[i].data(), intr_[static_cast<std::size_t>(b_.photos[i].group)].data(), points_[t].data(), uv) ||
-            !(std::hypot(uv[0] - ob.xy_px.x(), uv[1] - ob.xy_px.y()) <= px)) {
-          bad = true;
-          break;
-        }
-      }
-      bad_t[t] = bad;
-      n += bad;
-    }
+    std::vector<char> bad_t;
+    std::size_t n_active = 0;
+    const std::size_t n = count_bad(px, &bad_t, &n_active);
     if (n == 0 || 100 * n > n_active) return 0;  // none, or not converged: keep them all
     std::vector<ceres::ResidualBlockId> ids;
     for (std::size_t t = 0; t < points_.size(); ++t) {
@@ -535,6 +609,59 @@ private:
     }
     return n;
   }
+
+  /// Active tie points whose worst reprojection error over their oriented photos is above
+  /// `px` (or behind a camera); `bad_t` (optional) marks them, `n_active` counts the active
+  /// ones. Parallel over tie points, O(observations).
+  std::size_t count_bad(double px, std::vector<char>* bad_t = nullptr, std::size_t* n_active = nullptr) const {
+    std::vector<char> local;
+    std::vector<char>& bad = bad_t ? *bad_t : local;
+    bad.assign(points_.size(), 0);
+    exec::parallel_for(
+        policy(), points_.size(),
+        [&](std::size_t t0, std::size_t t1) {
+          for (std::size_t t = t0; t < t1; ++t) {
+            if (!active_[t]) continue;
+            for (const auto& ob : b_.tie_points[t].observations) {
+              const auto i = static_cast<std::size_t>(ob.photo);
+              if (!oriented_[i]) continue;
+              double uv[2];
+              if (!project(poses_[i].data(), intr_[static_cast<std::size_t>(b_.photos[i].group)].data(), points_[t].data(), uv) ||
+                  !(std::hypot(uv[0] - ob.xy_px.x(), uv[1] - ob.xy_px.y()) <= px)) {
+                bad[t] = 1;
+                break;
+              }
+            }
+          }
+        },
+        1024);
+    std::size_t n = 0, na = 0;
+    for (std::size_t t = 0; t < points_.size(); ++t) n += bad[t], na += active_[t] != 0;
+    if (n_active) *n_active = na;
+    return n;
+  }
+
+  /// Ends the first alignment phase once the tie points above the rejection threshold are
+  /// few (≤ 1 % of the active ones, what reject() accepts) and their count has stopped
+  /// falling (by ≤ 5 % over the last 3 successful LM steps): the good tie points have
+  /// come in and what is left above the threshold is what no position fits.
+  struct UntilOutliersSettle final : ceres::IterationCallback {
+    const HybridAdjustment* h = nullptr;
+    double px = 0.0;
+    std::vector<long long> history;
+    bool stopped = false;
+    ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+      if (s.iteration > 0 && !s.step_is_successful) return ceres::SOLVER_CONTINUE;
+      std::size_t na = 0;
+      history.push_back(static_cast<long long>(h->count_bad(px, nullptr, &na)));
+      const std::size_t k = history.size();
+      if (k >= 4 && 100 * history.back() <= static_cast<long long>(na) && 20 * (history[k - 4] - history.back()) <= history[k - 4]) {
+        stopped = true;
+        return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+      }
+      return ceres::SOLVER_CONTINUE;
+    }
+  };
 
   /// Tie point t in front of every oriented camera measuring it, within gross_initial_px.
   bool plausible(std::size_t t) const {
@@ -623,9 +750,13 @@ private:
     if (ll && !used_loss) delete ll;
   }
 
-  int solve(int max_iterations, SolveTimes* times = nullptr) {
+  int solve(int max_iterations, SolveTimes* times = nullptr, ceres::IterationCallback* callback = nullptr) {
     nn_fresh_ = false;
     ceres::Solver::Options so;
+    if (callback) {
+      so.callbacks.push_back(callback);
+      so.update_state_every_iteration = true;  // the callback reads the current iterate
+    }
     const bool big = static_cast<int>(poses_.size()) > o_.iterative_schur_above_photos;
     so.linear_solver_type = big ? ceres::ITERATIVE_SCHUR : ceres::SPARSE_SCHUR;
     if (big) {
@@ -654,6 +785,8 @@ private:
       times->linear_solver_seconds = s.linear_solver_time_in_seconds;
       times->linear_solver_iterations = 0;
       times->unsuccessful_steps = s.num_unsuccessful_steps;
+      times->converged = s.termination_type == ceres::CONVERGENCE;
+      times->final_cost = s.final_cost;
       for (const auto& i : s.iterations) times->linear_solver_iterations += i.linear_solver_iterations;
     }
     return static_cast<int>(s.iterations.size()) - 1;
