@@ -32,6 +32,7 @@
 /// an algorithm for finding nearest neighbors in Euclidean space", ACM TOMS 5(2).
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstddef>
@@ -504,33 +505,48 @@ private:
   }
 
 #if defined(SYLVA_GRID_AVX2)
-  /// filter with 8 points at a time (reads up to 7 entries past e).
-  __attribute__((target("avx2"))) static std::size_t filter_avx2(const float* X, const float* Y, const float* Z,
-                                                                 const std::uint32_t* ID, std::size_t b, std::size_t e,
-                                                                 float qx, float qy, float qz, float thr,
-                                                                 std::uint32_t self, float* D, std::uint32_t* cd,
-                                                                 std::uint32_t* ci, std::size_t cnt) {
+  /// For each 8-bit mask, the positions of its set bits in increasing order, 4 bits
+  /// each (a left-packing permutation for _mm256_permutevar8x32).
+  static const std::uint32_t* pack_table() {
+    static const auto table = [] {
+      std::array<std::uint32_t, 256> t{};
+      for (unsigned m = 0; m < 256; ++m) {
+        unsigned n = 0;
+        for (unsigned j = 0; j < 8; ++j)
+          if (m & (1u << j)) t[m] |= j << (4 * n++);
+      }
+      return t;
+    }();
+    return table.data();
+  }
+  /// filter with 8 points at a time, branch-free: the passing lanes (distance and id)
+  /// are left-packed with one permutation and stored at the end of the candidates
+  /// (writes up to 8 entries past the new count; reads up to 7 past e).
+  __attribute__((target("avx2,popcnt"))) static std::size_t filter_avx2(const float* X, const float* Y,
+                                                                        const float* Z, const std::uint32_t* ID,
+                                                                        std::size_t b, std::size_t e, float qx, float qy,
+                                                                        float qz, float thr, std::uint32_t self,
+                                                                        float* D, std::uint32_t* cd, std::uint32_t* ci,
+                                                                        std::size_t cnt) {
+    const std::uint32_t* table = pack_table();
     const __m256 vx = _mm256_set1_ps(qx), vy = _mm256_set1_ps(qy), vz = _mm256_set1_ps(qz), vt = _mm256_set1_ps(thr);
+    const __m256i vself = _mm256_set1_epi32(static_cast<int>(self));
+    const __m256i shifts = _mm256_setr_epi32(0, 4, 8, 12, 16, 20, 24, 28), nibble = _mm256_set1_epi32(15);
     for (std::size_t i = b; i < e; i += 8) {
       const __m256 dx = _mm256_sub_ps(vx, _mm256_loadu_ps(X + i));
       const __m256 dy = _mm256_sub_ps(vy, _mm256_loadu_ps(Y + i));
       const __m256 dz = _mm256_sub_ps(vz, _mm256_loadu_ps(Z + i));
       const __m256 dd = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), _mm256_mul_ps(dz, dz));
       _mm256_storeu_ps(D + i, dd);
+      const __m256i id = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ID + i));
       unsigned mask = static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(dd, vt, _CMP_LE_OQ)));
+      mask &= ~static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(id, vself))));
       if (e - i < 8) mask &= (1u << (e - i)) - 1u;
-      if (mask) {
-        alignas(32) std::uint32_t db[8];
-        _mm256_store_si256(reinterpret_cast<__m256i*>(db), _mm256_castps_si256(dd));
-        do {
-          const unsigned j = static_cast<unsigned>(__builtin_ctz(mask));
-          mask &= mask - 1u;
-          const std::uint32_t id = ID[i + j];
-          cd[cnt] = db[j];
-          ci[cnt] = id;
-          cnt += id != self;
-        } while (mask);
-      }
+      const __m256i perm =
+          _mm256_and_si256(_mm256_srlv_epi32(_mm256_set1_epi32(static_cast<int>(table[mask])), shifts), nibble);
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(cd + cnt), _mm256_permutevar8x32_epi32(_mm256_castps_si256(dd), perm));
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(ci + cnt), _mm256_permutevar8x32_epi32(id, perm));
+      cnt += static_cast<std::size_t>(_mm_popcnt_u32(mask));
     }
     return cnt;
   }
@@ -558,7 +574,7 @@ public:
 private:
   static bool cpu_has_avx2() {
 #if defined(SYLVA_GRID_AVX2)
-    return __builtin_cpu_supports("avx2");
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("popcnt");
 #else
     return false;
 #endif
