@@ -374,7 +374,6 @@ private:
     }
     for (Feature f : cols_) {
       names_.emplace_back(feature_name(f));
-      need_height_ |= f >= Feature::z_range && f <= Feature::z_below_max;
     }
   }
 
@@ -479,7 +478,6 @@ private:
     const double inv = m ? 1.0 / static_cast<double>(m) : 0.0;
     const double mx = sx * inv, my = sy * inv, mz = sz * inv;
     double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
-    double r2max = 0.0, r2max_plan = 0.0, dzmin = 0.0, dzmax = 0.0, zss = 0.0;
     for (std::size_t j = 0; j < m; ++j) {
       const double ex = dx[j] - mx, ey = dy[j] - my, ez = dz[j] - mz;
       xx += ex * ex;
@@ -488,6 +486,10 @@ private:
       yy += ey * ey;
       yz += ey * ez;
       zz += ez * ez;
+    }
+    // extent and heights (a separate loop: fewer live values, no spills)
+    double r2max = 0.0, r2max_plan = 0.0, dzmin = 0.0, dzmax = 0.0, zss = 0.0;
+    for (std::size_t j = 0; j < m; ++j) {
       const double h2 = dx[j] * dx[j] + dy[j] * dy[j];
       r2max_plan = std::max(r2max_plan, h2);
       r2max = std::max(r2max, h2 + dz[j] * dz[j]);
@@ -497,46 +499,55 @@ private:
     }
     Eigen::Matrix3d cov;
     cov << xx * inv, xy * inv, xz * inv, xy * inv, yy * inv, yz * inv, xz * inv, yz * inv, zz * inv;
-    const EigenFeatures f = features_from(eigen_decomposition_unchecked(cov), m);
+    // eigenvalues and the normal only (the principal vector is no column)
+    Eigen::Vector3d lambda, normal;
+    sym3_fast_normal(cov, lambda, normal);
+    const EigenFeatures f = features_from(lambda, nullptr, normal, m);
     valid = f.valid ? 1 : 0;
     if (opt_.neighbourhood.type == NeighbourhoodType::cylinder) r2max = r2max_plan;
     // heights: z_min = z + min(0, dz) etc. (the query's own z included, as its offset 0)
     const double zmin = pi.z() + dzmin, zmax = pi.z() + dzmax, zs = sz;
     const double radius = std::sqrt(r2max);
+    // the common columns from one table (no switch per column)
+    double v_of[static_cast<std::size_t>(Feature::z_below_max) + 1];
+    if (f.valid) {
+      v_of[static_cast<std::size_t>(Feature::linearity)] = f.linearity;
+      v_of[static_cast<std::size_t>(Feature::planarity)] = f.planarity;
+      v_of[static_cast<std::size_t>(Feature::scattering)] = f.scattering;
+      v_of[static_cast<std::size_t>(Feature::omnivariance)] = f.omnivariance;
+      v_of[static_cast<std::size_t>(Feature::anisotropy)] = f.anisotropy;
+      v_of[static_cast<std::size_t>(Feature::eigentropy)] = f.eigentropy;
+      v_of[static_cast<std::size_t>(Feature::sum)] = f.sum;
+      v_of[static_cast<std::size_t>(Feature::change_of_curvature)] = f.change_of_curvature;
+      v_of[static_cast<std::size_t>(Feature::verticality)] = f.verticality;
+      v_of[static_cast<std::size_t>(Feature::normal_x)] = f.normal.x();
+      v_of[static_cast<std::size_t>(Feature::normal_y)] = f.normal.y();
+      v_of[static_cast<std::size_t>(Feature::normal_z)] = f.normal.z();
+      v_of[static_cast<std::size_t>(Feature::lambda1)] = f.eigenvalues[0];
+      v_of[static_cast<std::size_t>(Feature::lambda2)] = f.eigenvalues[1];
+      v_of[static_cast<std::size_t>(Feature::lambda3)] = f.eigenvalues[2];
+    } else {
+      for (std::size_t c = 0; c <= static_cast<std::size_t>(Feature::lambda3); ++c) v_of[c] = opt_.invalid_value;
+    }
+    v_of[static_cast<std::size_t>(Feature::point_count)] = static_cast<double>(m);
+    v_of[static_cast<std::size_t>(Feature::radius)] = radius;
+    v_of[static_cast<std::size_t>(Feature::density)] = density(m, radius);
+    v_of[static_cast<std::size_t>(Feature::z_range)] = zmax - zmin;
+    {
+      const double mean = m ? zs / static_cast<double>(m) : 0.0;
+      v_of[static_cast<std::size_t>(Feature::z_std)] =
+          m ? std::sqrt(std::max(0.0, zss / static_cast<double>(m) - mean * mean)) : 0.0;
+    }
+    v_of[static_cast<std::size_t>(Feature::z_above_min)] = pi.z() - zmin;
+    v_of[static_cast<std::size_t>(Feature::z_below_max)] = zmax - pi.z();
     for (std::size_t c_i = 0; c_i < cols_.size(); ++c_i) {
       const Feature ft = cols_[c_i];
-      if (is_eigen_feature(ft) && !f.valid) {
-        out[c_i] = opt_.invalid_value;
+      if (ft <= Feature::z_below_max) {
+        out[c_i] = v_of[static_cast<std::size_t>(ft)];
         continue;
       }
       double v = 0.0;
       switch (ft) {
-        case Feature::linearity: v = f.linearity; break;
-        case Feature::planarity: v = f.planarity; break;
-        case Feature::scattering: v = f.scattering; break;
-        case Feature::omnivariance: v = f.omnivariance; break;
-        case Feature::anisotropy: v = f.anisotropy; break;
-        case Feature::eigentropy: v = f.eigentropy; break;
-        case Feature::sum: v = f.sum; break;
-        case Feature::change_of_curvature: v = f.change_of_curvature; break;
-        case Feature::verticality: v = f.verticality; break;
-        case Feature::normal_x: v = f.normal.x(); break;
-        case Feature::normal_y: v = f.normal.y(); break;
-        case Feature::normal_z: v = f.normal.z(); break;
-        case Feature::lambda1: v = f.eigenvalues[0]; break;
-        case Feature::lambda2: v = f.eigenvalues[1]; break;
-        case Feature::lambda3: v = f.eigenvalues[2]; break;
-        case Feature::point_count: v = static_cast<double>(m); break;
-        case Feature::radius: v = radius; break;
-        case Feature::density: v = density(m, radius); break;
-        case Feature::z_range: v = zmax - zmin; break;
-        case Feature::z_std: {
-          const double mean = m ? zs / static_cast<double>(m) : 0.0;
-          v = m ? std::sqrt(std::max(0.0, zss / static_cast<double>(m) - mean * mean)) : 0.0;
-          break;
-        }
-        case Feature::z_above_min: v = pi.z() - zmin; break;
-        case Feature::z_below_max: v = zmax - pi.z(); break;
         case Feature::height_above_dtm: {
           const Eigen::Vector3d w = pi + world_offset_;
           v = w.z() - opt_.ground_z(w.x(), w.y());
@@ -547,6 +558,7 @@ private:
         case Feature::blue: v = rgb_[2]->as_double(i); break;
         case Feature::intensity: v = intensity_->as_double(i); break;
         case Feature::k_optimal: v = static_cast<double>(k_opt); break;
+        default: break;
       }
       out[c_i] = v;
     }
@@ -581,7 +593,6 @@ private:
   std::unique_ptr<spatial::KdTree<PlanView, float>> tree2_;
   std::vector<Feature> cols_;
   std::vector<std::string> names_;
-  bool need_height_ = false;
   std::array<const Attribute*, 3> rgb_{{nullptr, nullptr, nullptr}};
   const Attribute* intensity_ = nullptr;
 };

@@ -76,21 +76,24 @@ inline Eigen::Vector3d orient_major(Eigen::Vector3d v) {
 }
 inline double xlogx(double x) { return x > 0.0 ? x * std::log(x) : 0.0; }
 
-/// Features from a decomposition of a neighbourhood of `count` points.
-inline EigenFeatures features_from(const EigenDecomposition& eig, std::size_t count) {
+/// Features of a neighbourhood of `count` points from its eigenvalues (descending),
+/// the unit eigenvector of λ3 and, when wanted, that of λ1 (`principal`, may be null:
+/// EigenFeatures::principal then stays zero).
+inline EigenFeatures features_from(const Eigen::Vector3d& values, const Eigen::Vector3d* principal,
+                                   const Eigen::Vector3d& normal, std::size_t count) {
   EigenFeatures f;
   f.point_count = count;
-  const double l1 = std::max(eig.values[0], 0.0);
-  const double l2 = std::max(eig.values[1], 0.0);
-  const double l3 = std::max(eig.values[2], 0.0);
+  const double l1 = std::max(values[0], 0.0);
+  const double l2 = std::max(values[1], 0.0);
+  const double l3 = std::max(values[2], 0.0);
   const double s = l1 + l2 + l3;
   if (count < 3 || !(l1 > 0.0) || !std::isfinite(s)) return f;  // invalid: all zero
   f.valid = true;
   f.eigenvalues = {l1, l2, l3};
   const double e1 = l1 / s, e2 = l2 / s, e3 = l3 / s;
   f.normalised = {e1, e2, e3};
-  f.principal = orient_major(eig.vectors.col(0));
-  f.normal = orient_up(eig.vectors.col(2));
+  if (principal) f.principal = orient_major(*principal);
+  f.normal = orient_up(normal);
   f.linearity = (e1 - e2) / e1;         // Weinmann et al. 2015, eq. 6
   f.planarity = (e2 - e3) / e1;         // eq. 7
   f.scattering = e3 / e1;               // eq. 8
@@ -101,6 +104,12 @@ inline EigenFeatures features_from(const EigenDecomposition& eig, std::size_t co
   f.change_of_curvature = e3 / (e1 + e2 + e3);  // eq. 13
   f.verticality = 1.0 - std::fabs(f.normal.z());  // Weinmann et al. 2015 §3.3 (2D/3D: 1 − |⟨e_z, n⟩|)
   return f;
+}
+
+/// Features from a decomposition of a neighbourhood of `count` points.
+inline EigenFeatures features_from(const EigenDecomposition& eig, std::size_t count) {
+  const Eigen::Vector3d principal = eig.vectors.col(0);
+  return features_from(eig.values, &principal, eig.vectors.col(2), count);
 }
 }  // namespace detail
 

@@ -155,4 +155,19 @@ inline void sym3_fast(const Eigen::Matrix3d& A, Eigen::Vector3d& values, Eigen::
   vectors.col(2) = v2;
 }
 
+/// sym3_fast's eigenvalues and its eigenvector of the smallest one (column 2 of its
+/// vectors, bit for bit), without the other two vectors.
+inline void sym3_fast_normal(const Eigen::Matrix3d& A, Eigen::Vector3d& values, Eigen::Vector3d& normal) {
+  const Eigen::Vector3d l = sym3_eigenvalues(A);
+  const double scale = std::max(std::fabs(l[0]), std::fabs(l[2]));
+  if (!(scale > 0.0) || !std::isfinite(scale) || l[0] - l[1] < 1e-3 * scale || l[1] - l[2] < 1e-3 * scale) {
+    Eigen::Matrix3d vectors;
+    sym3_jacobi(A, values, vectors);
+    normal = vectors.col(2);
+    return;
+  }
+  values = l;
+  normal = sym3_vector(A, l[2]);
+}
+
 }  // namespace sylva::features::detail
