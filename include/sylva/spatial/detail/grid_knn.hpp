@@ -286,6 +286,8 @@ public:
   void knn_range(std::size_t b, std::size_t e, std::size_t k, bool skip_self, std::uint32_t* idx, Scalar* d2,
                  Fallback&& fallback) const {
     if (b >= e || k == 0) return;
+    const bool use_avx2 = avx2();
+    (void)use_avx2;
     thread_local Block blk;
     thread_local std::vector<std::uint32_t> cand;
     std::vector<std::uint64_t>& buf = keys_buffer(0);
@@ -364,21 +366,13 @@ public:
         for (std::size_t ci = 0; ci < ncol; ++ci) cb[ci] = ce[ci] = blk.col[ci].b[1];
         for (int pass = 0; pass < 6 && !ok; ++pass) {
           const double thr_d = static_cast<double>(thr);
-          for (std::size_t ci = 0; ci < ncol; ++ci) {
-            // the cells of a column within reach are contiguous: the centre cell
-            // (z offset 0, the nearest) and those at -1 / +1 whose bound passes
-            const auto& c = blk.col[ci];
-            const double lxy = g[0][c.ox + 1] + g[1][c.oy + 1];
-            if (lxy > thr_d) continue;
-            const std::uint32_t lo = lxy + g[2][0] <= thr_d ? c.b[0] : c.b[1];
-            const std::uint32_t hi = lxy + g[2][2] <= thr_d ? c.e[2] : c.e[1];
-            // [cb, ce): distances computed by an earlier pass (all > lower there)
-            if (ce[ci] > cb[ci]) cnt = filter_stored(D, ID, cb[ci], ce[ci], lower, thr, self, cand_d, cand_i, cnt);
-            if (lo < cb[ci]) cnt = filter_any(X, Y, Z, ID, lo, cb[ci], qx, qy, qz, thr, self, D, cand_d, cand_i, cnt);
-            if (ce[ci] < hi) cnt = filter_any(X, Y, Z, ID, ce[ci], hi, qx, qy, qz, thr, self, D, cand_d, cand_i, cnt);
-            cb[ci] = lo;
-            ce[ci] = hi;
-          }
+          const Query qu{X, Y, Z, ID, D, cand_d, cand_i, qx, qy, qz, self};
+#if defined(SYLVA_GRID_AVX2)
+          if (use_avx2)
+            cnt = pass_avx2(blk, g, thr_d, thr, lower, cb, ce, qu, cnt);
+          else
+#endif
+            cnt = pass_body<false>(blk, g, thr_d, thr, lower, cb, ce, qu, cnt);
           if (cnt >= k) {
             select_k(cand_d, cand_i, cnt, k, keys, ri, rd);
             ok = true;
@@ -591,6 +585,60 @@ private:
 #endif
     return filter(X, Y, Z, ID, b, e, qx, qy, qz, thr, self, D, cd, ci, cnt);
   }
+
+  /// One query's arrays and position for the pass kernels.
+  struct Query {
+    const float *X, *Y, *Z;
+    const std::uint32_t* ID;
+    float* D;
+    std::uint32_t *cd, *ci;
+    float qx, qy, qz;
+    std::uint32_t self;
+  };
+  struct Block;
+  /// One pass of a query over the block's columns with threshold thr: the cells of a
+  /// column within reach are contiguous (the centre cell, z offset 0, is the nearest;
+  /// those at -1 / +1 join when their bound passes); [cb, ce) per column is the range
+  /// whose distances earlier passes computed (all > lower there). Returns the count.
+  template <bool Avx2>
+#if defined(SYLVA_GRID_AVX2)
+  __attribute__((always_inline))
+#endif
+  static inline std::size_t pass_body(const Block& blk, const double (&g)[3][3], double thr_d, float thr, float lower,
+                                      std::uint32_t* cb, std::uint32_t* ce, const Query& q, std::size_t cnt) {
+    const std::size_t ncol = blk.col.size();
+    for (std::size_t ci = 0; ci < ncol; ++ci) {
+      const auto& c = blk.col[ci];
+      const double lxy = g[0][c.ox + 1] + g[1][c.oy + 1];
+      if (lxy > thr_d) continue;
+      const std::uint32_t lo = lxy + g[2][0] <= thr_d ? c.b[0] : c.b[1];
+      const std::uint32_t hi = lxy + g[2][2] <= thr_d ? c.e[2] : c.e[1];
+      if (ce[ci] > cb[ci]) cnt = filter_stored(q.D, q.ID, cb[ci], ce[ci], lower, thr, q.self, q.cd, q.ci, cnt);
+      if (lo < cb[ci]) cnt = filter_v<Avx2>(q, lo, cb[ci], thr, cnt);
+      if (ce[ci] < hi) cnt = filter_v<Avx2>(q, ce[ci], hi, thr, cnt);
+      cb[ci] = lo;
+      ce[ci] = hi;
+    }
+    return cnt;
+  }
+  template <bool Avx2>
+#if defined(SYLVA_GRID_AVX2)
+  __attribute__((always_inline))
+#endif
+  static inline std::size_t filter_v(const Query& q, std::size_t b, std::size_t e, float thr, std::size_t cnt) {
+#if defined(SYLVA_GRID_AVX2)
+    if (Avx2) return filter_avx2(q.X, q.Y, q.Z, q.ID, b, e, q.qx, q.qy, q.qz, thr, q.self, q.D, q.cd, q.ci, cnt);
+#endif
+    return filter(q.X, q.Y, q.Z, q.ID, b, e, q.qx, q.qy, q.qz, thr, q.self, q.D, q.cd, q.ci, cnt);
+  }
+#if defined(SYLVA_GRID_AVX2)
+  __attribute__((target("avx2,popcnt"))) static std::size_t pass_avx2(const Block& blk, const double (&g)[3][3],
+                                                                      double thr_d, float thr, float lower,
+                                                                      std::uint32_t* cb, std::uint32_t* ce,
+                                                                      const Query& q, std::size_t cnt) {
+    return pass_body<true>(blk, g, thr_d, thr, lower, cb, ce, q, cnt);
+  }
+#endif
 
   /// Like filter, from the distances D[b, e) stored by an earlier filter of the same
   /// query: appends the points with lower < d <= thr.
