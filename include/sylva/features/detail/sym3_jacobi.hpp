@@ -107,9 +107,12 @@ inline Eigen::Vector3d sym3_eigenvalues(const Eigen::Matrix3d& A) {
   double r = det / (2.0 * p2 * p);
   r = std::clamp(r, -1.0, 1.0);
   const double phi = std::acos(r) / 3.0;
-  constexpr double two_pi_3 = 2.0943951023931954923;
-  const double l1 = q + 2.0 * p * std::cos(phi);
-  const double l3 = q + 2.0 * p * std::cos(phi + two_pi_3);
+  // cos(phi + 2π/3) = −cos(phi)/2 − (√3/2) sin(phi): one sin/cos pair (sincos)
+  // instead of two cosines
+  const double c = std::cos(phi), s = std::sin(phi);
+  constexpr double half_sqrt3 = 0.86602540378443864676;
+  const double l1 = q + 2.0 * p * c;
+  const double l3 = q + 2.0 * p * (-0.5 * c - half_sqrt3 * s);
   const double l2 = 3.0 * q - l1 - l3;
   return {l1, std::clamp(l2, l3, l1), l3};
 }
