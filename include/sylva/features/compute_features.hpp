@@ -6,9 +6,11 @@
 ///
 /// For every point i, its neighbourhood (Neighbourhood: k nearest, sphere, vertical
 /// cylinder, or optimal k by minimum eigenentropy) is found with
-/// spatial::KdTree, its covariance is computed in double precision (two-pass, in a
-/// frame centred on the cloud, so UTM-sized coordinates lose nothing), decomposed
-/// with the Jacobi 3×3 solver, and the selected features are written to row i.
+/// spatial::KdTree (k nearest: the exact uniform grid of spatial/detail/grid_knn.hpp,
+/// same answers), its covariance is computed in double precision (two-pass over the
+/// neighbours' offsets from point i, in a frame centred on the cloud, so UTM-sized
+/// coordinates lose nothing), decomposed with the hybrid closed-form / Jacobi 3×3
+/// solver (detail/sym3_jacobi.hpp), and the selected features are written to row i.
 ///
 /// Columns (names as written by the tools; formulas in eigen_features.hpp):
 /// - eigen features: `linearity`, `planarity`, `scattering`, `omnivariance`,

@@ -12,7 +12,14 @@
 /// keeps every block point within a threshold (a guess from the previous query's k-th
 /// distance, grown while fewer than k points pass, never above the query's distance to
 /// the block's boundary; cells whose lower bound exceeds it are skipped), then the k
-/// smallest of those. knn_slot (the general path) scans the query's own cell, then
+/// smallest of those. The block is kept per column (x, y offset): the cells of a
+/// column within reach form one contiguous range. Distances are computed 4 (SSE2) or
+/// 8 (AVX2, chosen at run time) at a time with the same float operations in the same
+/// order as the scalar metric, so they are bit-identical; the passing points are
+/// appended (AVX2: left-packed with one permutation), and the k smallest are placed by
+/// their ranks (count of candidates strictly nearer, branch-free), with equal
+/// distances (detected: the ranks are then no permutation) sorted by (distance, id).
+/// A wider pass keeps the previous pass's candidates and distances. knn_slot (the general path) scans the query's own cell, then
 /// rings of cells at Chebyshev distance 1, 2, ...; a cell is skipped when the lower
 /// bound of its distance to the query exceeds the current k-th distance, and the search
 /// stops when the next ring's lower bound does. Distances are (dx² + dy²) + dz² in Scalar from the
@@ -568,6 +575,7 @@ public:
 private:
   static bool cpu_has_avx2() {
 #if defined(SYLVA_GRID_AVX2)
+    __builtin_cpu_init();  // safe also before main (static initialisers)
     return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("popcnt");
 #else
     return false;
