@@ -101,6 +101,12 @@ TEST_CASE("LAZ v3: formats 6-8 written by sylva decode to the records Las::write
   const PointCloud back = Las::read(p);
   for (const auto& r : back.metadata().vlrs) has_copc = has_copc || r.user_id == "copc";
   CHECK_FALSE(has_copc);
+  // nor as plain LAS (LasWriter drops the copc VLR/EVLRs as LazWriter does)
+  const std::string plain = tmp_path("copc_f6.las");
+  bool plain_copc = false;
+  const PointCloud plain_back = Las::read(plain);
+  for (const auto& r : plain_back.metadata().vlrs) plain_copc = plain_copc || r.user_id == "copc";
+  CHECK_FALSE(plain_copc);
 }
 
 TEST_CASE("LAZ v3: laspy+lazrs reads sylva's layered LAZ, sylva reads lazrs's, record for record") {

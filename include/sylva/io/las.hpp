@@ -848,6 +848,9 @@ inline LasWriteConfig las_make_config(const std::string& path, const PointCloud&
   std::vector<VariableLengthRecord> keep;
   for (const auto& r : m.vlrs) {
     if ((r.user_id == "LASF_Spec" && r.record_id == 4) || las_is_laszip_vlr(r.user_id, r.record_id)) continue;
+    // a COPC source's info VLR and hierarchy EVLR describe octree chunks that a
+    // rewritten file does not have: a reader would take it for COPC and seek garbage
+    if (r.user_id == "copc") continue;
     if (r.user_id == "LASF_Projection") has_projection = true;
     if (r.extended || r.data.size() > 65535) needs_14 = true;
     keep.push_back(r);
@@ -1188,7 +1191,8 @@ inline void las_check_chunk(const LasWriteConfig& C, const PointCloud& chunk, co
 ///
 /// The point format, scale, offset, extra-bytes layout and VLRs are fixed at
 /// construction from `schema` (its attributes, origin, metadata and, if it has
-/// points, their values and bounds). Thread-safety: one writer per thread.
+/// points, their values and bounds); a COPC source's "copc" records are not copied
+/// (they index octree chunks this file does not have). Thread-safety: one writer per thread.
 class LasWriter {
 public:
   /// @param path output file (written as `path.tmp-<pid>` until close()).

@@ -118,8 +118,8 @@ struct LazWriteOptions : LasWriteOptions {
 ///        renames the file into place.
 ///
 /// Field layout, format choice, scale, offset, VLRs and extra bytes are those of
-/// LasWriter (las.hpp), except that COPC records ("copc" VLR/EVLRs) of a source
-/// file are not copied. Thread-safety: one writer per thread.
+/// LasWriter (las.hpp); like it, COPC records ("copc" VLR/EVLRs) of a source file
+/// are not copied. Thread-safety: one writer per thread.
 class LazWriter {
 public:
   /// @throws sylva::Error for options the cloud cannot be written with or a chunk
@@ -139,11 +139,6 @@ public:
     }
     layout_.bytes = config_.record_length > standard ? static_cast<int>(standard) : -1;
     layout_.byte_count = config_.record_length - standard;
-    // a COPC source's info VLR and hierarchy EVLR would describe chunks this file
-    // does not have (its chunks are not octree nodes): drop them
-    auto is_copc = [](const VariableLengthRecord& r) { return r.user_id == "copc"; };
-    config_.vlrs.erase(std::remove_if(config_.vlrs.begin(), config_.vlrs.end(), is_copc), config_.vlrs.end());
-    config_.evlrs.erase(std::remove_if(config_.evlrs.begin(), config_.evlrs.end(), is_copc), config_.evlrs.end());
     VariableLengthRecord z;
     z.user_id = "laszip encoded";
     z.record_id = detail::laz_vlr_record_id;
