@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The main job on simulated sample data (run by scripts/quickstart.sh):
-#   1. simulate a small leaf-on forest block with known truth (ULS + UAV image block),
+#   1. simulate a small leaf-on forest plot with known truth (ULS + a dense UAV image block),
 #   2. inspect the ULS cloud,
 #   3. filter ground and the canopy surface (progressive TIN densification),
 #   4. rasterise the CHM and detect tree tops,
@@ -20,8 +20,12 @@ mkdir -p "$out"
 have() { [ -x "$tools/$1" ]; }
 step() { printf '\n== %s\n' "$*"; }
 
-step "1. simulate a leaf-on block (seed 1) -> $out/sim"
-"$tools/sylva-simulate" --preset leaf-on --seed 1 --out "$out/sim" --json "$out/simulate.json"
+step "1. simulate a 60 x 60 m leaf-on plot (seed 1) with a dense image block -> $out/sim"
+# 5 tie-point candidates per m2 (the preset has 0.1) so that each crown carries enough
+# tie points for its top to be found in the tie-point canopy (step 6's tree-top table);
+# 8 views per tie point on average keep the adjustment under a minute
+"$tools/sylva-simulate" --preset leaf-on --seed 1 --scale 0.0036 --tie-density 5 --mean-views 8 \
+  --out "$out/sim" --json "$out/simulate.json"
 
 step "2. sylva-info uls.las"
 "$tools/sylva-info" "$out/sim/uls.las" --json "$out/info.json"

@@ -30,6 +30,11 @@ const char* usage =
     "  --seed N        random seed (default 1); same seed, same files\n"
     "  --scale S       area factor in (0, 10] (TLS/machine angular density scales too)\n"
     "  --list          print the presets and exit\n"
+    "image block (leaf-on, leaf-off; default: the preset's):\n"
+    "  --tie-density N tie-point candidates per m2 of the area (preset: 0.1), [0, 100]\n"
+    "  --mean-views V  mean track length of a tie point (0: every photo that sees it; else >= 2)\n"
+    "  --pixel-sigma S image measurement noise per coordinate, px (preset: 0.6), >= 0\n"
+    "  --gnss-sigma S  GNSS noise per horizontal axis, m (preset: 2), >= 0\n"
     "  --json FILE     write a run report (files, counts, seconds)\n"
     "  --threads N, --quiet, --help\n";
 
@@ -55,7 +60,7 @@ int main(int argc, char** argv) {
       std::fputs(usage, stdout);
       return 0;
     }
-    args.allow({"preset", "seed", "out", "scale", "list"});
+    args.allow({"preset", "seed", "out", "scale", "list", "tie-density", "mean-views", "pixel-sigma", "gnss-sigma"});
     if (args.has("list")) {
       for (const auto& n : sylva::sim::preset_names())
         std::printf("%s (default scale %g): %s\n", n.c_str(), sylva::sim::default_scale(n),
@@ -75,7 +80,16 @@ int main(int argc, char** argv) {
     if (!(scale > 0.0 && scale <= 10.0)) throw sylva::cli::UsageError("--scale must be in (0, 10]");
     const std::string dir = args.get("out");
     make_dir(dir);
-    const sylva::sim::Preset preset = sylva::sim::make_preset(name, scale);
+    sylva::sim::Preset preset = sylva::sim::make_preset(name, scale);
+    // image-block overrides; the simulator validates their ranges (sylva::Error)
+    const bool block_option = args.has("tie-density") || args.has("mean-views") || args.has("pixel-sigma") || args.has("gnss-sigma");
+    if (block_option && !preset.photo)
+      throw sylva::cli::UsageError("--tie-density, --mean-views, --pixel-sigma and --gnss-sigma need a preset with an image block (leaf-on, leaf-off)");
+    auto& pb = preset.photo_block;
+    pb.tie_points_per_m2 = args.number("tie-density", pb.tie_points_per_m2);
+    pb.mean_views = args.number("mean-views", pb.mean_views);
+    pb.pixel_sigma_px = args.number("pixel-sigma", pb.pixel_sigma_px);
+    pb.gnss_sigma_horizontal_m = args.number("gnss-sigma", pb.gnss_sigma_horizontal_m);
     const bool quiet = args.quiet();
     const auto t0 = std::chrono::steady_clock::now();
     const sylva::report::Json truth = sylva::sim::write_dataset(
@@ -89,6 +103,12 @@ int main(int argc, char** argv) {
       rep["preset"] = name;
       rep["seed"] = seed;
       rep["scale"] = scale;
+      if (preset.photo) {
+        rep["tie_points_per_m2"] = pb.tie_points_per_m2;
+        rep["mean_views"] = pb.mean_views;
+        rep["pixel_sigma_px"] = pb.pixel_sigma_px;
+        rep["gnss_sigma_horizontal_m"] = pb.gnss_sigma_horizontal_m;
+      }
       rep["out"] = dir;
       rep["seconds"] = seconds;
       rep["files"] = truth.at("files");

@@ -142,6 +142,42 @@ TEST_CASE("sylva-simulate: leaf-on writes ULS, block and truth that agree; same 
   CHECK(test::read_file(tmp("leafon_s8") + "/trees.csv") != test::read_file(d2 + "/trees.csv"));
 }
 
+TEST_CASE("sylva-simulate: --tie-density, --mean-views, --pixel-sigma and --gnss-sigma reach the image block") {
+  const std::string d0 = tmp("block_default"), d1 = tmp("block_dense");
+  test::run_command("rm -rf " + d0 + " " + d1);
+  REQUIRE(simulate("--preset leaf-on --seed 7 --scale 0.003 --out " + d0 + " --quiet").exit_code == 0);
+  const auto r = simulate("--preset leaf-on --seed 7 --scale 0.003 --out " + d1 +
+                          " --tie-density 1 --mean-views 4 --pixel-sigma 0.3 --gnss-sigma 3 --quiet --json " + d1 + "/run.json");
+  REQUIRE_MESSAGE(r.exit_code == 0, r.output);
+  const auto p0 = report::Json::parse(test::read_file(d0 + "/truth.json")).at("photogrammetry");
+  const auto p1 = report::Json::parse(test::read_file(d1 + "/truth.json")).at("photogrammetry");
+  // 10x the preset's 0.1 candidates per m2 (a few drop out where fewer than 2 photos see them)
+  const double ratio = p1.at("tie_points").number() / p0.at("tie_points").number();
+  CHECK(ratio > 9.0);
+  CHECK(ratio < 11.0);
+  // mean track length: 4 (the default run keeps every photo that sees a point: far more)
+  const double views = p1.at("observations").number() / p1.at("tie_points").number();
+  CHECK(views == doctest::Approx(4.0).epsilon(0.1));
+  CHECK(p0.at("observations").number() / p0.at("tie_points").number() > 8.0);
+  CHECK(p1.at("pixel_sigma_px").number() == 0.3);
+  CHECK(p1.at("gnss_sigma_horizontal_m").number() == 3.0);
+  const auto run = report::Json::parse(test::read_file(d1 + "/run.json"));
+  CHECK(run.at("tie_points_per_m2").number() == 1.0);
+  CHECK(run.at("mean_views").number() == 4.0);
+  // the same scene: only the block's options changed
+  CHECK(test::read_file(d0 + "/trees.csv") == test::read_file(d1 + "/trees.csv"));
+  // out of range: the simulator's message; on a preset without a block: a usage error
+  auto bad = simulate("--preset leaf-on --scale 0.003 --out " + tmp("x") + " --tie-density 200 --quiet");
+  CHECK(bad.exit_code == 1);
+  CHECK(bad.output.find("tie_points_per_m2 must be in [0, 100]") != std::string::npos);
+  bad = simulate("--preset leaf-on --scale 0.003 --out " + tmp("x") + " --mean-views 1.5 --quiet");
+  CHECK(bad.exit_code == 1);
+  CHECK(bad.output.find("mean_views must be 0 (all views) or >= min_views = 2") != std::string::npos);
+  bad = simulate("--preset boreal-plot --out " + tmp("x") + " --tie-density 1 --quiet");
+  CHECK(bad.exit_code == 2);
+  CHECK(bad.output.find("need a preset with an image block") != std::string::npos);
+}
+
 TEST_CASE("sylva-simulate: leaf-off, seedling-stand and boreal-plot write what their manifests list") {
   const report::Json off = run_and_check("leaf-off", 0.003, tmp("leafoff"));
   CHECK(off.at("season").string() == "leaf_off");
