@@ -276,3 +276,43 @@ TEST_CASE("to_world / to_local convert between PointCloud local frames and world
   CHECK(((W * (p_local + os)) - (T * p_local + ot)).norm() < 1e-8);
   CHECK((to_local(W, os, ot).matrix() - T.matrix()).norm() < 1e-9);
 }
+
+TEST_CASE("smallest_eigenvector (closed form) agrees with the Jacobi solver; declines near-repeated λ3") {
+  namespace D = sylva::registration::detail;
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::uniform_real_distribution<double> u(-6.0, 0.0);
+  int tested = 0, declined = 0;
+  double worst_angle = 0.0, worst_value = 0.0;
+  for (int t = 0; t < 20000; ++t) {
+    // random rotation, eigenvalues spread over 6 decades (planes, lines, blobs)
+    const Eigen::Matrix3d Q = Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized().toRotationMatrix();
+    Eigen::Vector3d ev(1.0, std::pow(10.0, u(rng)), std::pow(10.0, u(rng)));
+    if (t % 7 == 0) ev[2] = ev[1] * (1.0 + 1e-9);  // nearly repeated smallest pair
+    const double scale = std::pow(10.0, u(rng) + 3.0);  // m² from 1e-3 to 1e3
+    const Eigen::Matrix3d A = scale * Q * ev.asDiagonal() * Q.transpose();
+    Eigen::Vector3d n, lambda;
+    const features::EigenDecomposition ed = features::eigen_decomposition(A);
+    if (!D::smallest_eigenvector(A, n, lambda)) {
+      ++declined;
+      CHECK(ed.values[1] - ed.values[2] <= 2e-6 * (ed.values[0] - ed.values[2]));
+      continue;
+    }
+    ++tested;
+    CHECK(std::abs(n.norm() - 1.0) < 1e-12);
+    // against the truth of the construction (the eigenvector of the smallest value)
+    Eigen::Index k;
+    ev.minCoeff(&k);
+    const Eigen::Vector3d truth = Q.col(k);
+    const double sep = (lambda[1] - lambda[2]) / lambda[0];
+    const double angle = n.cross(truth).norm();  // sin of the angle (acos loses 1e-8 near 0)
+    worst_angle = std::max(worst_angle, angle * sep);  // error × separation: ~ulp
+    for (int i = 0; i < 3; ++i) worst_value = std::max(worst_value, std::abs(lambda[i] - ed.values[i]) / ed.values[0]);
+  }
+  CHECK(tested > 15000);
+  CHECK(declined > 2000);  // every nearly repeated case (1 in 7) is left to Jacobi
+  MESSAGE(tested, " closed-form, ", declined, " declined; worst angle x separation ", worst_angle,
+          ", worst eigenvalue error / lambda1 ", worst_value);
+  CHECK(worst_angle < 1e-13);
+  CHECK(worst_value < 1e-13);
+}

@@ -123,8 +123,10 @@ struct IcpTargetOptions {
   double gicp_epsilon = 1e-3; ///< ε of the GICP covariances
 };
 
-/// @brief The target side of ICP, prepared once: a centred copy of the points, their
-///        k-d tree, normals and GICP covariances. Reuse it to register many sources.
+/// @brief The target side of ICP, prepared once: a centred copy of the points (in
+///        Morton order, not the range's: spatially coherent indices keep the look-ups
+///        of the iterations in cache), their k-d tree, normals and GICP covariances.
+///        Reuse it to register many sources.
 /// Thread-safety: immutable after construction; concurrent registrations may share it.
 /// Memory: about 230 bytes per point with surfaces (points, tree, normals, covariances
 /// and the kNN graph that warm-starts the per-iteration nearest-neighbour search).
@@ -144,6 +146,7 @@ public:
       fail("IcpTarget: gicp_epsilon must be in (0, 1], got ", options.gicp_epsilon);
     auto c = detail::centred_points("IcpTarget", "target", target, 3);
     centre_ = c.centre;
+    detail::morton_sort(c.p);  // spatially coherent target indices: cache-friendly look-ups
     points_ = std::make_unique<detail::Points>(std::move(c.p));
     tree_ = std::make_unique<Tree>(*points_);
     if (options.surfaces) {
@@ -151,7 +154,7 @@ public:
       auto s = detail::local_surfaces(policy, *tree_, *points_, options.neighbours, options.gicp_epsilon, &nn);
       normals_ = std::move(s.normals);
       cov_ = std::move(s.gicp_cov);
-      graph_ = detail::make_neighbour_graph(*tree_, *points_, nn);
+      graph_ = detail::make_neighbour_graph(*tree_, *points_, std::move(nn));
     }
   }
   /// Sequential construction.
@@ -159,7 +162,8 @@ public:
   explicit IcpTarget(const Range& target, const IcpTargetOptions& options = {}) : IcpTarget(exec::seq{}, target, options) {}
 
   std::size_t size() const { return points_->size(); }
-  /// Centroid of the target, in the target range's frame; points() are relative to it.
+  /// Centroid of the target, in the target range's frame; points() are relative to it
+  /// (Morton order: normals(), covariances() and graph() share that order).
   const Eigen::Vector3d& centre() const { return centre_; }
   const detail::Points& points() const { return *points_; }
   const Tree& tree() const { return *tree_; }
@@ -237,11 +241,15 @@ RegistrationResult run_icp(const Policy& policy, CentredPoints src, const IcpTar
   const double L = rms_radius(S);
   const double eps = target.has_surfaces() ? target.options().gicp_epsilon : o.gicp_epsilon;
 
-  std::vector<Eigen::Matrix3d> src_cov;
+  // GICP: C = U diag(1, 1, ε) Uᵀ = I − (1 − ε) n nᵀ with the unit normal n (C = I where
+  // the neighbourhood is degenerate: n = 0), so C_q + R C_s Rᵀ = 2I − (1 − ε)(n_q n_qᵀ +
+  // (R n_s)(R n_s)ᵀ) needs only the normals (no 3×3 products per pair)
+  std::vector<Eigen::Vector3d> src_normal;
   if (o.method == IcpMethod::plane_to_plane) {
     const Tree stree(S);
-    src_cov = local_surfaces(policy, stree, S, o.neighbours, eps).gicp_cov;
+    src_normal = local_surfaces(policy, stree, S, o.neighbours, eps).normals;
   }
+  const double flat = 1.0 - eps;
 
   RegistrationResult r;
   Eigen::Isometry3d T = centre_transform(T_init, src.centre, target.centre());
@@ -276,7 +284,6 @@ RegistrationResult run_icp(const Policy& policy, CentredPoints src, const IcpTar
   const std::size_t min_pairs = o.method == IcpMethod::point_to_point ? 3 : 6;
   const auto& TP = target.points();
   const auto& TN = target.normals();
-  const auto& TC = target.covariances();
 
   auto too_few = [&](std::size_t n, double d_max, std::size_t stage, int it) {
     const std::string where = cat(" within ", d_max, " m (stage ", stage + 1, ", iteration ", it, ")");
@@ -371,8 +378,15 @@ RegistrationResult run_icp(const Policy& policy, CentredPoints src, const IcpTar
                   a.g.noalias() += (w * res) * Jr;
                   a.cost += o.kernel.cost(res);
                 } else {
-                  Eigen::Matrix3d C = TC[j];
-                  C.noalias() += R * src_cov[i] * R.transpose();
+                  const Eigen::Vector3d& nq = TN[j];
+                  const Eigen::Vector3d ns = R * src_normal[i];
+                  Eigen::Matrix3d C;
+                  C(0, 0) = 2.0 - flat * (nq.x() * nq.x() + ns.x() * ns.x());
+                  C(1, 1) = 2.0 - flat * (nq.y() * nq.y() + ns.y() * ns.y());
+                  C(2, 2) = 2.0 - flat * (nq.z() * nq.z() + ns.z() * ns.z());
+                  C(0, 1) = C(1, 0) = -flat * (nq.x() * nq.y() + ns.x() * ns.y());
+                  C(0, 2) = C(2, 0) = -flat * (nq.x() * nq.z() + ns.x() * ns.z());
+                  C(1, 2) = C(2, 1) = -flat * (nq.y() * nq.z() + ns.y() * ns.z());
                   const Eigen::Matrix3d M = C.inverse();
                   const Eigen::Vector3d Md = M * d;
                   const double m2 = d.dot(Md);

@@ -85,6 +85,69 @@ struct LocalSurfaces {
   std::vector<Eigen::Matrix3d> gicp_cov;  ///< U diag(1,1,ε) Uᵀ (the identity for degenerate points)
 };
 
+/// @brief Eigenvalues λ1 ≥ λ2 ≥ λ3 of a symmetric positive semi-definite 3×3 matrix and
+///        the unit eigenvector of λ3, in closed form; false (outputs unset) when λ3 is
+///        not well separated from λ2 (λ2 − λ3 ≤ 1e-6 (λ1 − λ3)) or A = qI, where the
+///        caller takes an iterative solver.
+/// Eigenvalues: trigonometric solution of the characteristic cubic (Smith 1961,
+/// "Eigenvalues of a symmetric 3×3 matrix", Commun. ACM 4(4)). The root that is far
+/// from the other two is accurate to a few ulp of ||A||, the close pair only to
+/// ~sqrt(ulp) (acos near ±1), so the eigenvector comes from the isolated root: when λ3
+/// is isolated (λ1 − λ2 ≥ λ2 − λ3 roughly), as the largest cross product of two rows of
+/// A − λ3 I; otherwise λ1's eigenvector v1 is found that way and λ2, λ3 and the normal
+/// from the 2×2 problem in the plane orthogonal to v1 (one Jacobi rotation, exact to
+/// ulp / separation) — the construction of Eberly (2014), "A robust eigensolver for
+/// 3×3 symmetric matrices", Geometric Tools.
+inline bool smallest_eigenvector(const Eigen::Matrix3d& A, Eigen::Vector3d& n, Eigen::Vector3d& lambda) {
+  const double q = A.trace() / 3.0;
+  const double p1 = A(0, 1) * A(0, 1) + A(0, 2) * A(0, 2) + A(1, 2) * A(1, 2);
+  const double b0 = A(0, 0) - q, b1 = A(1, 1) - q, b2 = A(2, 2) - q;
+  const double p2 = b0 * b0 + b1 * b1 + b2 * b2 + 2.0 * p1;
+  if (!(p2 > 0.0)) return false;  // A = q I: no preferred direction
+  const double p = std::sqrt(p2 / 6.0);
+  // det((A − qI) / p) / 2, clamped against rounding
+  const double det = b0 * (b1 * b2 - A(1, 2) * A(1, 2)) - A(0, 1) * (A(0, 1) * b2 - A(1, 2) * A(0, 2)) +
+                     A(0, 2) * (A(0, 1) * A(1, 2) - b1 * A(0, 2));
+  const double r = std::clamp(det / (2.0 * p * p * p), -1.0, 1.0);
+  const double phi = std::acos(r) / 3.0;
+  double l1 = q + 2.0 * p * std::cos(phi);
+  double l3 = q + 2.0 * p * std::cos(phi + 2.0943951023931954923);  // + 2π/3
+  double l2 = 3.0 * q - l1 - l3;
+  // unit null vector of A − l I from the largest cross product of two of its rows
+  auto null_vector = [&](double l, Eigen::Vector3d& v) {
+    const Eigen::Vector3d r0(A(0, 0) - l, A(0, 1), A(0, 2));
+    const Eigen::Vector3d r1(A(0, 1), A(1, 1) - l, A(1, 2));
+    const Eigen::Vector3d r2(A(0, 2), A(1, 2), A(2, 2) - l);
+    const Eigen::Vector3d c01 = r0.cross(r1), c02 = r0.cross(r2), c12 = r1.cross(r2);
+    const double s01 = c01.squaredNorm(), s02 = c02.squaredNorm(), s12 = c12.squaredNorm();
+    const Eigen::Vector3d& c = s01 >= s02 ? (s01 >= s12 ? c01 : c12) : (s02 >= s12 ? c02 : c12);
+    const double s = std::max(s01, std::max(s02, s12));
+    if (!(s > 0.0)) return false;
+    v = c / std::sqrt(s);
+    return true;
+  };
+  if (r <= 0.0) {  // λ3 is the isolated root (φ ≥ π/6)
+    if (!(l2 - l3 > 1e-6 * (l1 - l3)) || !null_vector(l3, n)) return false;
+  } else {  // λ1 is isolated: v1, then the 2×2 problem orthogonal to it
+    Eigen::Vector3d v1;
+    if (!null_vector(l1, v1)) return false;
+    Eigen::Index k;
+    v1.cwiseAbs().minCoeff(&k);
+    const Eigen::Vector3d u = v1.cross(Eigen::Vector3d::Unit(k)).normalized();
+    const Eigen::Vector3d w = v1.cross(u);
+    const Eigen::Vector3d Au = A * u, Aw = A * w;
+    const double a = u.dot(Au), b = u.dot(Aw), c = w.dot(Aw);
+    const double mid = 0.5 * (a + c), rad = std::hypot(0.5 * (a - c), b);
+    l2 = mid + rad;
+    l3 = mid - rad;
+    if (!(l2 - l3 > 1e-6 * (l1 - l3))) return false;
+    const double theta = 0.5 * std::atan2(2.0 * b, a - c);  // (cos θ, sin θ): the larger one
+    n = -std::sin(theta) * u + std::cos(theta) * w;
+  }
+  lambda = Eigen::Vector3d(l1, l2, l3);
+  return true;
+}
+
 /// Covariances of the k nearest neighbours (self included) of every tree point, turned
 /// into normals and GICP covariances. Deterministic for any thread count.
 /// With `keep_graph`, the kNN answer (with squared distances) is moved there.
@@ -113,12 +176,18 @@ LocalSurfaces local_surfaces(const Policy& policy, const Tree& tree, const Point
             C.noalias() += d * d.transpose();
           }
           C /= static_cast<double>(nn.k);
-          const features::EigenDecomposition ed = features::eigen_decomposition(C);
-          const double sum = ed.values.sum();
-          if (nn.k >= 3 && sum > 0.0 && ed.values[1] > 1e-10 * sum) {
-            s.normals[i] = ed.vectors.col(2);
-            const Eigen::Vector3d diag(1.0, 1.0, epsilon);
-            s.gicp_cov[i] = ed.vectors * diag.asDiagonal() * ed.vectors.transpose();
+          // closed form where λ3 is well separated (almost every point), Jacobi otherwise
+          Eigen::Vector3d normal, values;
+          if (!smallest_eigenvector(C, normal, values)) {
+            const features::EigenDecomposition ed = features::eigen_decomposition(C);
+            normal = ed.vectors.col(2);
+            values = ed.values;
+          }
+          const double sum = values.sum();
+          if (nn.k >= 3 && sum > 0.0 && values[1] > 1e-10 * sum) {
+            // U diag(1, 1, ε) Uᵀ = I − (1 − ε) n nᵀ
+            s.normals[i] = normal;
+            s.gicp_cov[i] = Eigen::Matrix3d::Identity() - (1.0 - epsilon) * normal * normal.transpose();
           }
         }
       },

@@ -37,6 +37,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <utility>
 #include <vector>
 
 namespace sylva::registration::detail {
@@ -52,17 +53,18 @@ struct NeighbourGraph {
   bool empty() const { return k == 0; }
 };
 
-/// Builds the graph from knn_all's answer over the tree's own points (distances needed).
-inline NeighbourGraph make_neighbour_graph(const Tree& tree, const Points& pts, const spatial::KnnResult<float>& nn) {
+/// Builds the graph from knn_all's answer over the tree's own points (distances needed);
+/// pass the answer as an rvalue to move its rows into the graph instead of copying them.
+inline NeighbourGraph make_neighbour_graph(const Tree& tree, const Points& pts, spatial::KnnResult<float> nn) {
   NeighbourGraph g;
   const std::size_t n = pts.size();
   if (n == 0 || nn.k == 0 || nn.sq_dists.size() != nn.indices.size()) return g;
   g.k = nn.k;
-  g.idx = nn.indices;
   g.reach.resize(n);
   const bool all = nn.k >= n;
   for (std::size_t i = 0; i < n; ++i)
     g.reach[i] = all ? std::numeric_limits<float>::infinity() : std::sqrt(nn.sq_dist(i, nn.k - 1));
+  g.idx = std::move(nn.indices);
   g.xyz.resize(3 * n);
   const Eigen::Vector3d& a = tree.anchor();
   double big = 0.0;
