@@ -7,9 +7,11 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
 #include "../support/error_of.hpp"
 
 using sylva::test::error_of;
@@ -229,6 +231,33 @@ TEST_CASE("tin_densify: simulated stands, ground mode and canopy mode against th
     // TinDensifyOptions::canopy() for why vertical depth below a Beer-Lambert crown
     // envelope cannot be told to a few centimetres at this density.
     CHECK(pct_inner <= 21.0);
+    // The bound of ANY labelling by vertical depth: the measured points against the TRUE
+    // envelope (the scene's canopy_top_m at each measured x, y). The truth class was
+    // given at the hit point of the sub-ray; the measured point carries 2 cm range noise
+    // and sits on the beam axis of an 8 cm footprint, which on a steep crown flank is
+    // decimetres of envelope height away. Measured: keeping 95 % of the top surface keeps
+    // 9.6 / 7.6 % of the inner crown even with the true envelope (threshold 0.90 m).
+    std::vector<double> d_surf, d_inner;
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+      const auto t = static_cast<sim::TruthClass>(truth[i]);
+      if (t != sim::TruthClass::canopy_surface && t != sim::TruthClass::inner_crown) continue;
+      const Eigen::Vector3d p = st.cloud.local(i);
+      (t == sim::TruthClass::canopy_surface ? d_surf : d_inner).push_back(st.scene.canopy_top_m(p.x(), p.y(), false) - p.z());
+    }
+    std::sort(d_surf.begin(), d_surf.end());
+    std::sort(d_inner.begin(), d_inner.end());
+    // the depth threshold that keeps `pct` % of the top surface, and the inner-crown share it keeps
+    auto oracle_inner = [&](double pct) {
+      const auto k = static_cast<std::size_t>(std::ceil(pct / 100.0 * static_cast<double>(d_surf.size())));
+      const double t = d_surf[std::min(d_surf.size(), std::max<std::size_t>(k, 1)) - 1];
+      return 100.0 * static_cast<double>(std::upper_bound(d_inner.begin(), d_inner.end(), t) - d_inner.begin()) /
+             static_cast<double>(d_inner.size());
+    };
+    const double oracle95 = oracle_inner(95.0), oracle_same = oracle_inner(pct_surf);
+    MESSAGE(name << " oracle (true envelope): 95 % of the top surface keeps " << oracle95 << " % of the inner crown; at the filter's "
+                 << pct_surf << " %: " << oracle_same << " %");
+    CHECK(oracle95 > 5.0);                     // >= 95 % with <= 5 %: out of reach of any depth labelling here
+    CHECK(pct_inner <= oracle_same + 10.0);    // the filter: within 10 points of the oracle at its own surface share
     // the perpendicular labels of earlier releases keep half again as many (30.6 / 28.5 %)
     filter::TinDensifyOptions perp = filter::TinDensifyOptions::canopy();
     perp.label_vertical = false;

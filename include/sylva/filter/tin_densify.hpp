@@ -138,8 +138,11 @@ struct TinDensifyOptions {
   /// surface layer, and depth is continuous across that boundary, so keeping ≥ 95 %
   /// of the layer with ≤ 5 % of the rest would need the crown envelope to within a
   /// few centimetres; the TIN's own vertices lie 0–0.25 m (28 %), 0.25–0.5 m (27 %),
-  /// 0.5–0.75 m (15 %) deep. Perpendicular 0.2 m labels (earlier default): 96.4 /
-  /// 97.5 % and 30.6 / 28.5 %.
+  /// 0.5–0.75 m (15 %) deep. Even labels by vertical depth below the TRUE envelope
+  /// (an oracle; 2 cm range noise and 8 cm footprints put measured points off the hit
+  /// points their class was given at) keep 9.6 / 7.6 % of the inner crown at 95 % of
+  /// the top surface, 11.6 / 9.3 % at 96 %. Perpendicular 0.2 m labels (earlier
+  /// default): 96.4 / 97.5 % and 30.6 / 28.5 %.
   static TinDensifyOptions canopy() {
     TinDensifyOptions o;
     o.mode = SurfaceMode::canopy;
