@@ -426,6 +426,7 @@ TEST_CASE("HybridAdjustment: the start gate re-seeds runaway tie points at the m
   CHECK(worst_on < med + 1.0);
   CHECK(std::abs(on.after_alignment.rms_reprojection_px / c.sigma_px - 1.0) < 0.10);
   CHECK(off.reseeded_tie_points == 0);
+  CHECK(worst_off > 50.0);  // without the gate a planted runaway stays out (measured 563 m): what the gate is for
   ba::ImageBlock b = start;
   ba::HybridAdjustmentOptions bad = o;
   bad.max_range_ratio = 0.5;

@@ -147,8 +147,12 @@ struct HybridAdjustmentOptions {
   /// distance along its rays (the mean of C_i + r_med d_i) before the alignment (tie
   /// points behind a camera are gross_initial_px's case, not re-seeded). Near-parallel rays from GNSS-only poses (σ of metres, degrees)
   /// otherwise place a tie point hundreds of metres deep, where the cost along depth is
-  /// flat and LM never brings it back (bench_ba_results.md, session 5). 0 turns that test
-  /// off. The paper-free default: 2° (a 13.5 m baseline at 100 m subtends 7.7°), 3x.
+  /// flat and LM never brings it back (planted in tests/ba: 563 m off without the gate,
+  /// back to the block's accuracy with it). 0 turns that test off. Defaults 2° (a 13.5 m
+  /// baseline at 100 m subtends 7.7°) and 3x. On the simulated blocks it re-seeds 4 of
+  /// 208,957 (2,080 photos) and 199 of 593,238 (5,084) tie points: their far-off starts
+  /// come from one mismatched measurement, which reject_after_alignment_sigma handles
+  /// (bench_ba_results.md, session 5).
   double min_ray_angle_deg = 2.0;
   double max_range_ratio = 3.0;       ///< see min_ray_angle_deg; 0: off
   /// The initial alignment runs in two phases: phase 1 until Ceres converges or until the
@@ -642,9 +646,9 @@ private:
   }
 
   /// Ends the first alignment phase once the tie points above the rejection threshold are
-  /// few (≤ 1 % of the active ones, what reject() accepts) and their count has stopped
-  /// falling (by ≤ 5 % over the last 3 successful LM steps): the good tie points have
-  /// come in and what is left above the threshold is what no position fits.
+  /// few (≤ 1 % of the active ones, what reject() accepts) but not none, and their count
+  /// has stopped falling (by ≤ 5 % over the last 3 successful LM steps): the good tie
+  /// points have come in and what is left above the threshold is what no position fits.
   struct UntilOutliersSettle final : ceres::IterationCallback {
     const HybridAdjustment* h = nullptr;
     double px = 0.0;
@@ -655,7 +659,9 @@ private:
       std::size_t na = 0;
       history.push_back(static_cast<long long>(h->count_bad(px, nullptr, &na)));
       const std::size_t k = history.size();
-      if (k >= 4 && 100 * history.back() <= static_cast<long long>(na) && 20 * (history[k - 4] - history.back()) <= history[k - 4]) {
+      // nothing above the threshold: no reason to stop (a restart would reset LM's trust region)
+      if (k >= 4 && history.back() > 0 && 100 * history.back() <= static_cast<long long>(na) &&
+          20 * (history[k - 4] - history.back()) <= history[k - 4]) {
         stopped = true;
         return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
       }
