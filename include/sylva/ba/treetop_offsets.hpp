@@ -47,6 +47,7 @@
 /// Frames: world x/y/z, metres (a PointCloud contributes origin + local).
 /// Thread-safety: reentrant. Complexity O(points + cells · window + tops).
 
+#include "sylva/core/detail/cell_key.hpp"
 #include "sylva/core/bbox.hpp"
 #include "sylva/core/error.hpp"
 #include "sylva/core/point_traits.hpp"
@@ -159,7 +160,7 @@ template <class Range>
 void snap_tops_to_points(std::vector<raster::TreeTop>& tops, const Range& points, const raster::Grid& dtm, double radius_m) {
   if (tops.empty() || !(radius_m > 0.0)) return;
   const double cell = radius_m;  // lookup buckets of the radius: a point is in its bucket's 3 x 3 neighbourhood
-  auto key = [&](long bx, long by) { return (static_cast<std::int64_t>(bx) << 32) ^ (static_cast<std::int64_t>(by) & 0xffffffffLL); };
+  auto key = [&](long bx, long by) { return sylva::detail::cell_key(bx, by); };
   std::unordered_map<std::int64_t, std::vector<std::uint32_t>> near;  // bucket -> tops whose disc may reach it
   for (std::size_t t = 0; t < tops.size(); ++t) {
     const long bx = static_cast<long>(std::floor(tops[t].position.x() / cell)), by = static_cast<long>(std::floor(tops[t].position.y() / cell));
@@ -264,7 +265,7 @@ inline std::vector<TreeTopPair> match_tree_tops(const std::vector<raster::TreeTo
   if (!(radius_m > 0.0)) fail("match_tree_tops: radius_m must be > 0, got ", radius_m);
   if (!(max_dh_m >= 0.0)) fail("match_tree_tops: max_height_difference_m must be >= 0, got ", max_dh_m);
   auto key = [&](double x, double y) {
-    return (static_cast<std::int64_t>(std::floor(x / radius_m)) << 32) ^ (static_cast<std::int64_t>(std::floor(y / radius_m)) & 0xffffffffLL);
+    return sylva::detail::cell_key(static_cast<std::int64_t>(std::floor(x / radius_m)), static_cast<std::int64_t>(std::floor(y / radius_m)));
   };
   auto bucket = [&](const std::vector<raster::TreeTop>& v) {
     std::unordered_map<std::int64_t, std::vector<std::uint32_t>> m;
@@ -279,7 +280,7 @@ inline std::vector<TreeTopPair> match_tree_tops(const std::vector<raster::TreeTo
     double bd = radius_m * radius_m;
     for (long dy = -1; dy <= 1; ++dy)
       for (long dx = -1; dx <= 1; ++dx) {
-        auto it = grid.find((static_cast<std::int64_t>(bx + dx) << 32) ^ (static_cast<std::int64_t>(by + dy) & 0xffffffffLL));
+        auto it = grid.find(sylva::detail::cell_key(bx + dx, by + dy));
         if (it == grid.end()) continue;
         for (std::uint32_t j : it->second) {
           const double d = (to[j].position.head<2>() - q.position.head<2>()).squaredNorm();

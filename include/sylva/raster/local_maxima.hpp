@@ -10,6 +10,7 @@
 /// profiles along 8 directions from the top, stopped at a valley or where the
 /// canopy falls below a fraction of the top height (cf. Popescu et al. 2003).
 
+#include "sylva/core/detail/cell_key.hpp"
 #include "sylva/core/error.hpp"
 #include "sylva/core/point_cloud.hpp"
 #include "sylva/raster/grid.hpp"
@@ -228,8 +229,7 @@ std::vector<TreeTop> tree_tops_from_points(const Range& points, const Grid& dtm,
   }
   const double bucket = std::max(0.25, 0.5 * detail::window_diameter(options, options.min_height_m));
   auto key = [&](double x, double y) {
-    return (static_cast<std::int64_t>(std::floor(x / bucket)) << 32) ^
-           (static_cast<std::int64_t>(std::floor(y / bucket)) & 0xffffffffLL);
+    return sylva::detail::cell_key(static_cast<std::int64_t>(std::floor(x / bucket)), static_cast<std::int64_t>(std::floor(y / bucket)));
   };
   std::unordered_map<std::int64_t, std::vector<std::uint32_t>> grid;
   for (std::size_t i = 0; i < p.size(); ++i) grid[key(p[i].x(), p[i].y())].push_back(static_cast<std::uint32_t>(i));
@@ -244,7 +244,7 @@ std::vector<TreeTop> tree_tops_from_points(const Range& points, const Grid& dtm,
     double crown = 0.0;
     for (long dy = -k; dy <= k && top; ++dy)
       for (long dx = -k; dx <= k && top; ++dx) {
-        const std::int64_t kk = (static_cast<std::int64_t>(bx + dx) << 32) ^ (static_cast<std::int64_t>(by + dy) & 0xffffffffLL);
+        const std::int64_t kk = sylva::detail::cell_key(bx + dx, by + dy);
         auto it = grid.find(kk);
         if (it == grid.end()) continue;
         for (std::uint32_t j : it->second) {

@@ -3,6 +3,8 @@
 /// @brief A uniform 2D bucket grid over a small point set (tree tops): all points
 ///        within a planimetric radius, and the nearest point in 3D within a cap.
 
+#include "sylva/core/detail/cell_key.hpp"
+
 #include <Eigen/Core>
 
 #include <algorithm>
@@ -47,7 +49,7 @@ public:
 
 private:
   long ix(double v) const { return static_cast<long>(std::floor(v / cell_)); }
-  static std::int64_t key(long x, long y) { return (static_cast<std::int64_t>(x) << 32) ^ static_cast<std::int64_t>(static_cast<std::uint32_t>(y)); }
+  static std::int64_t key(long x, long y) { return sylva::detail::cell_key(x, y); }
   const std::vector<Eigen::Vector3d>& pts_;
   double cell_;
   std::unordered_map<std::int64_t, std::vector<std::uint32_t>> cells_;
