@@ -53,6 +53,17 @@ struct Errors {
   double camera_mean_m = 0, camera_h_mean_m = 0, tie_h_mean_m = 0, tie_h_canopy_mean_m = 0, tie_h_max_m = 0;
 };
 
+/// The case's block with every tie point triangulated from the GNSS / IMU poses (the
+/// start the planted-tie-point tests perturb).
+ba::ImageBlock triangulated_block(const Case& c) {
+  ba::ImageBlock b = ba::block_from_blocks_exchange(c.be);
+  for (auto& t : b.tie_points) {
+    Eigen::Vector3d X;
+    if (ba::triangulate(b, t, X)) t.X_m = X, t.has_position = true;
+  }
+  return b;
+}
+
 Errors errors(const Case& c, const ba::ImageBlock& b, const std::vector<char>& oriented) {
   Errors e;
   std::size_t no = 0;
@@ -327,11 +338,7 @@ TEST_CASE("HybridAdjustment: tie points no position fits are rejected after the 
   // 208,957 at 2,080 photos carried the RMS from 0.47 to 1.13 px), and the non-robust RMS
   // is theirs. Oracle: the simulated measurement sigma.
   const Case& c = simulated("leaf-on");
-  ba::ImageBlock start = ba::block_from_blocks_exchange(c.be);
-  for (auto& t : start.tie_points) {
-    Eigen::Vector3d X;
-    if (ba::triangulate(start, t, X)) t.X_m = X, t.has_position = true;
-  }
+  ba::ImageBlock start = triangulated_block(c);
   std::vector<std::size_t> planted;
   for (std::size_t t = 0; t < start.tie_points.size() && planted.size() < 6; t += 97) {
     auto& tp = start.tie_points[t];
@@ -377,11 +384,7 @@ TEST_CASE("HybridAdjustment: the start gate re-seeds runaway tie points at the m
   // common to all tie points, so a planted point counts as back when its error is within
   // 1 m of the median error of the others).
   const Case& c = simulated("leaf-on");
-  ba::ImageBlock start = ba::block_from_blocks_exchange(c.be);
-  for (auto& t : start.tie_points) {
-    Eigen::Vector3d X;
-    if (ba::triangulate(start, t, X)) t.X_m = X, t.has_position = true;
-  }
+  ba::ImageBlock start = triangulated_block(c);
   std::vector<std::size_t> planted;
   for (std::size_t t = 0; t < start.tie_points.size() && planted.size() < 8; t += 89) {
     auto& tp = start.tie_points[t];
