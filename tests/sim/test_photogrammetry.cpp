@@ -53,6 +53,53 @@ TEST_CASE("camera: Brown projection matches the OpenCV formula; undistort invert
   CHECK_THROWS_WITH(PinholeBrown::from_sensor(1280, 960, 0.0, 4.8), doctest::Contains("focal length and sensor width must be > 0 mm"));
 }
 
+TEST_CASE("camera: the Brown model's fold bounds what the camera can see (no ghost measurements)") {
+  PinholeBrown c = PinholeBrown::from_sensor(1280, 960, 3.98, 4.8);
+  CHECK(std::isinf(c.fold_r2()));  // no distortion: r -> r increases everywhere
+  c.k1 = -0.08;                     // 1 - 0.24 s = 0 (hand-computed)
+  CHECK(c.fold_r2() == doctest::Approx(1.0 / 0.24).epsilon(1e-12));
+  c.k2 = 0.012;  // the simulator's default lens
+  c.k3 = -0.001;
+  const double s = c.fold_r2();
+  const auto rd = [&](double r2) { return std::sqrt(r2) * (1 + r2 * (c.k1 + r2 * (c.k2 + r2 * c.k3))); };
+  CHECK(1 + s * (3 * c.k1 + s * (5 * c.k2 + s * 7 * c.k3)) == doctest::Approx(0.0).scale(1.0));
+  CHECK(rd(0.99 * s) < rd(s));  // increasing below the fold, decreasing above it
+  CHECK(rd(1.01 * s) < rd(s));
+  CHECK(std::atan(std::sqrt(s)) * 180 / M_PI == doctest::Approx(68.80).epsilon(1e-3));
+  // a point 73.5 deg off axis folds back into the image: the lens model says it is seen
+  const double t = std::tan(73.5 * M_PI / 180);
+  const Eigen::Vector3d ghost(t * 0.8, t * 0.6, 1.0);
+  Eigen::Vector2d uv;
+  REQUIRE(c.project(ghost, uv));
+  CHECK(c.inside(uv));
+  CHECK(!PinholeBrown::in_domain(ghost, s));
+  CHECK(PinholeBrown::in_domain(Eigen::Vector3d(0.3, -0.2, 1.0), s));
+  CHECK(!PinholeBrown::in_domain(Eigen::Vector3d(0.0, 0.0, -1.0), s));
+}
+
+TEST_CASE("photo block: no observation of a point beyond the lens fold (strong barrel distortion)") {
+  // k1 = -0.3 folds at r = sqrt(1/0.9) (46.5 deg off axis): points 46.5-61 deg off axis would
+  // land inside the image (r_d = r (1 - 0.3 r²) <= 0.70 < the image's half-diagonal 0.75)
+  const Scene scene = forest(80, 3);
+  PhotoBlockOptions o = small_block();
+  o.k1 = -0.3;
+  o.k2 = o.k3 = 0.0;
+  const PhotoBlock blk = simulate_photo_block(sylva::exec::par{2}, scene, o, 11);
+  REQUIRE(blk.tie_points.size() > 300);
+  CHECK(blk.camera.fold_r2() == doctest::Approx(1.0 / 0.9).epsilon(1e-12));
+  std::map<int, const Photo*> by_id;
+  for (const Photo& p : blk.photos) by_id[p.id] = &p;
+  double worst_deg = 0;
+  for (const TiePointTruth& tp : blk.tie_points)
+    for (const ImageObservation& ob : tp.observations) {
+      const Eigen::Vector3d pc = by_id.at(ob.photo_id)->pose_true.to_camera(tp.position_map_m);
+      worst_deg = std::max(worst_deg, std::acos(pc.z() / pc.norm()) * 180 / M_PI);
+    }
+  MESSAGE(blk.tie_points.size() << " tie points; largest off-axis angle of an observation " << worst_deg << " deg");
+  CHECK(worst_deg > 40.0);  // the strong lens does image points close to its fold ...
+  CHECK(worst_deg < std::atan(std::sqrt(1.0 / 0.9)) * 180 / M_PI);  // ... but none beyond it
+}
+
 TEST_CASE("photo block: tie points are seen by >= 2 images and pixel residuals have the requested sigma") {
   const Scene scene = forest(80, 3);
   PhotoBlockOptions o = small_block();

@@ -23,6 +23,7 @@
 #include <Eigen/Core>
 
 #include <cmath>
+#include <limits>
 
 namespace sylva::sim {
 
@@ -96,6 +97,35 @@ struct PinholeBrown {
     double intr[parameter_count];
     to_array(intr);
     return project(intr, p_cam.data(), uv_px.data());
+  }
+
+  /// r² (normalised, r² = x_n² + y_n²) where the radial map r -> r (1 + k1 r² + k2 r⁴ + k3 r⁶)
+  /// first stops increasing: the smallest s > 0 with 1 + 3 k1 s + 5 k2 s² + 7 k3 s³ = 0,
+  /// or +infinity when the map increases for all s (e.g. no distortion). Beyond it the
+  /// model folds back: a point far outside the field of view lands inside the image (for
+  /// k = (-0.08, 0.012, -0.001) the fold is at r ≈ 2.57, 68.8° off axis, and a point 73.5°
+  /// off axis projects inside the image), so a camera can only image points with
+  /// (X/Z)² + (Y/Z)² < fold_r2() (see in_domain). Tangential terms are ignored (they
+  /// are ~1e-4 of the radial ones for mapping cameras). O(1) scan + bisection.
+  double fold_r2() const {
+    const auto slope = [&](double s) { return 1.0 + s * (3.0 * k1 + s * (5.0 * k2 + s * 7.0 * k3)); };
+    double lo = 0.0;
+    for (double hi = 1.0 / 64.0; hi <= 1.0e6; lo = hi, hi *= 1.25) {  // geometric scan, then bisect
+      if (slope(hi) > 0.0) continue;
+      for (int it = 0; it < 100 && hi - lo > 1e-15 * hi; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (slope(mid) > 0.0 ? lo : hi) = mid;
+      }
+      return lo;
+    }
+    return std::numeric_limits<double>::infinity();
+  }
+
+  /// True when a camera-frame point is in front of the camera and inside the lens
+  /// model's valid (unfolded) domain: Z > 0 and (X/Z)² + (Y/Z)² < `fold_r2` (pass
+  /// fold_r2() once computed; it does not depend on the point).
+  static bool in_domain(const Eigen::Vector3d& p_cam, double fold_r2) {
+    return p_cam.z() > 0.0 && p_cam.x() * p_cam.x() + p_cam.y() * p_cam.y() < fold_r2 * p_cam.z() * p_cam.z();
   }
 
   /// True when (u, v) lies on the image: [−0.5, W−0.5) × [−0.5, H−0.5) (pixel edges),

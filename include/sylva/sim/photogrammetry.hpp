@@ -253,8 +253,9 @@ inline int draw_track_length(double mean_views, int min_views, Rng& rng) {
 }
 
 /// Observes the 3D point `X` (surface point `S` for visibility) in the photos near it;
-/// `max_views` > 0 keeps a uniformly random subset of at most that many of them.
-inline void observe(const Scene& scene, const PhotoBlock& blk, const PhotoIndex& index, double search_r,
+/// `max_views` > 0 keeps a uniformly random subset of at most that many of them; points
+/// beyond the distortion's fold (`fold_r2` = blk.camera.fold_r2()) are not seen.
+inline void observe(const Scene& scene, const PhotoBlock& blk, const PhotoIndex& index, double search_r, double fold_r2,
                     const Eigen::Vector3d& X, const Eigen::Vector3d& S, bool leafless, double sigma_px, Rng& rng,
                     std::vector<int>& scratch, std::vector<ImageObservation>& out, int max_views = 0) {
   out.clear();
@@ -266,7 +267,8 @@ inline void observe(const Scene& scene, const PhotoBlock& blk, const PhotoIndex&
     if (max_views > 0 && static_cast<int>(out.size()) >= max_views) break;
     const Photo& ph = blk.photos[static_cast<std::size_t>(pi)];
     Eigen::Vector2d uv;
-    if (!blk.camera.project(ph.pose_true.to_camera(X), uv) || !blk.camera.inside(uv)) continue;
+    const Eigen::Vector3d pc = ph.pose_true.to_camera(X);  // beyond the lens fold: no "ghost" measurement
+    if (!PinholeBrown::in_domain(pc, fold_r2) || !blk.camera.project(pc, uv) || !blk.camera.inside(uv)) continue;
     Eigen::Vector3d dir = ph.pose_true.centre_m - S;
     const double dist = dir.norm();
     dir /= dist;
@@ -370,6 +372,7 @@ PhotoBlock simulate_photo_block(const Policy& policy, const Scene& scene, const 
   const bool leaf_off = scene.season() == Season::leaf_off;
   const detail::PhotoIndex index(blk.photos, std::max(blk.photo_spacing_m, 1.0) * 2.0);
   const double search_r = 0.5 * blk.footprint_m.norm() * 1.3 + 0.2 * o.altitude_agl_m;
+  const double fold_r2 = blk.camera.fold_r2();  // lens-model domain (no ghost measurements)
   auto sample_surface = [&](double x, double y, bool leafless) { return scene.surface(x, y, leafless); };
   struct Candidate {
     TiePointTruth tp;
@@ -418,7 +421,7 @@ PhotoBlock simulate_photo_block(const Policy& policy, const Scene& scene, const 
             }
             tp.position_map_m = Eigen::Vector3d(x, y, z);
             const int max_views = o.mean_views > 0.0 ? detail::draw_track_length(o.mean_views, o.min_views, rng) : 0;
-            detail::observe(scene, blk, index, search_r, tp.position_map_m, tp.surface_map_m, leafless, o.pixel_sigma_px, rng,
+            detail::observe(scene, blk, index, search_r, fold_r2, tp.position_map_m, tp.surface_map_m, leafless, o.pixel_sigma_px, rng,
                             scratch, tp.observations, max_views);
             cands[i].keep = static_cast<int>(tp.observations.size()) >= o.min_views;
             prog.step();
@@ -450,7 +453,7 @@ PhotoBlock simulate_photo_block(const Policy& policy, const Scene& scene, const 
       cp.id = static_cast<int>(blk.control_points.size());
       cp.surface_map_m = cp.position_map_m = Eigen::Vector3d(p.x(), p.y(), scene.terrain().height_m(p.x(), p.y()));
       cp.truth = TruthClass::ground;
-      detail::observe(scene, blk, index, search_r, cp.position_map_m, cp.surface_map_m, false, o.pixel_sigma_px, rng, scratch,
+      detail::observe(scene, blk, index, search_r, fold_r2, cp.position_map_m, cp.surface_map_m, false, o.pixel_sigma_px, rng, scratch,
                       cp.observations);
       if (static_cast<int>(cp.observations.size()) >= o.min_views) blk.control_points.push_back(std::move(cp));
     }
