@@ -55,6 +55,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <exception>
 #include <memory>
 #include <string>
 #include <type_traits>
@@ -123,6 +124,16 @@ struct IcpTargetOptions {
   double gicp_epsilon = 1e-3; ///< ε of the GICP covariances
 };
 
+namespace detail {
+/// The serial part of an IcpTarget's preparation: the centred copy in Morton order and
+/// its k-d tree (icp() runs it beside the source's preparation).
+struct PreparedTarget {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  std::unique_ptr<Points> points;
+  std::unique_ptr<Tree> tree;
+};
+}  // namespace detail
+
 /// @brief The target side of ICP, prepared once: a centred copy of the points (in
 ///        Morton order, not the range's: spatially coherent indices keep the look-ups
 ///        of the iterations in cache), their k-d tree, normals and GICP covariances.
@@ -139,16 +150,40 @@ public:
   /// @param target ≥ 3 points, any point range (PointCloud: local frame); copied
   /// @throws sylva::Error for fewer than 3 points, a non-finite coordinate (named), or
   ///         neighbours < 3 with surfaces.
-  template <class Policy, class Range, class = std::enable_if_t<exec::is_policy_v<Policy>>>
-  IcpTarget(const Policy& policy, const Range& target, const IcpTargetOptions& options = {}) : options_(options) {
+  template <class Policy, class Range,
+            class = std::enable_if_t<exec::is_policy_v<Policy> && !std::is_same<Range, detail::PreparedTarget>::value>>
+  IcpTarget(const Policy& policy, const Range& target, const IcpTargetOptions& options = {})
+      : IcpTarget(policy, (check(options), prepare(target)), options) {}
+  /// Sequential construction.
+  template <class Range, class = std::enable_if_t<is_point_range_v<Range>>>
+  explicit IcpTarget(const Range& target, const IcpTargetOptions& options = {}) : IcpTarget(exec::seq{}, target, options) {}
+
+  /// The serial part of the preparation (prepare()).
+  using Prepared = detail::PreparedTarget;
+  /// @throws sylva::Error for invalid options (what the constructor checks first).
+  static void check(const IcpTargetOptions& options) {
     if (options.surfaces && options.neighbours < 3) fail("IcpTarget: neighbours must be >= 3, got ", options.neighbours);
     if (options.surfaces && !(options.gicp_epsilon > 0.0 && options.gicp_epsilon <= 1.0))
       fail("IcpTarget: gicp_epsilon must be in (0, 1], got ", options.gicp_epsilon);
+  }
+  /// @throws sylva::Error for fewer than 3 points or a non-finite coordinate (named).
+  template <class Range>
+  static Prepared prepare(const Range& target) {
     auto c = detail::centred_points("IcpTarget", "target", target, 3);
-    centre_ = c.centre;
+    Prepared p;
+    p.centre = c.centre;
     detail::morton_sort(c.p);  // spatially coherent target indices: cache-friendly look-ups
-    points_ = std::make_unique<detail::Points>(std::move(c.p));
-    tree_ = std::make_unique<Tree>(*points_);
+    p.points = std::make_unique<detail::Points>(std::move(c.p));
+    p.tree = std::make_unique<Tree>(*p.points);
+    return p;
+  }
+  /// Completes a prepare()d target (normals, covariances, kNN graph under `policy`).
+  template <class Policy, class = std::enable_if_t<exec::is_policy_v<Policy>>>
+  IcpTarget(const Policy& policy, Prepared prepared, const IcpTargetOptions& options) : options_(options) {
+    check(options);
+    centre_ = prepared.centre;
+    points_ = std::move(prepared.points);
+    tree_ = std::move(prepared.tree);
     if (options.surfaces) {
       spatial::KnnResult<float> nn;
       auto s = detail::local_surfaces(policy, *tree_, *points_, options.neighbours, options.gicp_epsilon, &nn);
@@ -157,9 +192,6 @@ public:
       graph_ = detail::make_neighbour_graph(*tree_, *points_, std::move(nn));
     }
   }
-  /// Sequential construction.
-  template <class Range, class = std::enable_if_t<is_point_range_v<Range>>>
-  explicit IcpTarget(const Range& target, const IcpTargetOptions& options = {}) : IcpTarget(exec::seq{}, target, options) {}
 
   std::size_t size() const { return points_->size(); }
   /// Centroid of the target, in the target range's frame; points() are relative to it
@@ -209,6 +241,28 @@ struct IcpSums {
   }
 };
 
+/// Runs a() and b(), on two threads of the pool when the policy has them (else a then
+/// b); rethrows a's exception first, then b's (the sequential order).
+template <class Policy, class A, class B>
+void side_by_side(const Policy& policy, A&& a, B&& b) {
+  if (exec::thread_count(policy) < 2 || exec::detail::in_worker) {
+    a();
+    b();
+    return;
+  }
+  std::exception_ptr ea, eb;
+  exec::detail::pool().run(2, [&](unsigned w) {
+    try {
+      if (w == 0) a();
+      else b();
+    } catch (...) {
+      (w == 0 ? ea : eb) = std::current_exception();
+    }
+  });
+  if (ea) std::rethrow_exception(ea);
+  if (eb) std::rethrow_exception(eb);
+}
+
 inline void check_icp_options(const char* who, const IcpOptions& o) {
   if (o.max_distance_m.empty()) fail(who, ": max_distance_m (the distance schedule) is empty");
   for (std::size_t i = 0; i < o.max_distance_m.size(); ++i)
@@ -230,13 +284,13 @@ inline bool nearest_within(const IcpTarget& target, const Eigen::Vector3d& p, fl
 
 template <class Policy>
 RegistrationResult run_icp(const Policy& policy, CentredPoints src, const IcpTarget& target, const IcpOptions& o,
-                           const Eigen::Isometry3d& T_init, const char* who) {
+                           const Eigen::Isometry3d& T_init, const char* who, bool src_sorted = false) {
   check_icp_options(who, o);
   if (!T_init.matrix().allFinite()) fail(who, ": the initial transform has a non-finite entry");
   const bool surfaces = o.method != IcpMethod::point_to_point;
   if (surfaces && !target.has_surfaces())
     fail(who, ": ", to_string(o.method), " needs target normals; build the IcpTarget with surfaces = true");
-  morton_sort(src.p);
+  if (!src_sorted) morton_sort(src.p);
   const Points& S = src.p;
   const double L = rms_radius(S);
   const double eps = target.has_surfaces() ? target.options().gicp_epsilon : o.gicp_epsilon;
@@ -508,13 +562,23 @@ template <class Policy, class SourceRange, class TargetRange,
 RegistrationResult icp(const Policy& policy, const SourceRange& source, const TargetRange& target,
                        const IcpOptions& options = {}, const Eigen::Isometry3d& T_init = Eigen::Isometry3d::Identity()) {
   detail::check_icp_options("icp", options);
-  auto src = detail::centred_points("icp", "source", source, 3);
   IcpTargetOptions to;
   to.surfaces = options.method != IcpMethod::point_to_point;
   to.neighbours = options.neighbours;
   to.gicp_epsilon = options.gicp_epsilon;
-  const IcpTarget prepared(policy, target, to);
-  return detail::run_icp(policy, std::move(src), prepared, options, T_init, "icp");
+  // the serial preparations of the two clouds (copies, Morton orders, the target's
+  // tree) side by side on two threads; errors as in sequence: the source's first
+  detail::CentredPoints src;
+  IcpTarget::Prepared tp;
+  detail::side_by_side(
+      policy,
+      [&] {
+        src = detail::centred_points("icp", "source", source, 3);
+        detail::morton_sort(src.p);
+      },
+      [&] { tp = IcpTarget::prepare(target); });
+  const IcpTarget prepared(policy, std::move(tp), to);
+  return detail::run_icp(policy, std::move(src), prepared, options, T_init, "icp", true);
 }
 
 /// Sequential icp().
