@@ -181,29 +181,13 @@ void parallel_for(const par& policy, std::size_t n, Body&& body, std::size_t gra
     body(std::size_t{0}, n);
     return;
   }
-  // Thread w owns the w-th contiguous share of the blocks and takes them in order; when
-  // its share is done it takes blocks from the others' shares. The same thread thus gets
-  // the same indices call after call (the data an iterative algorithm writes per index
-  // stays in that core's cache instead of moving between cores), and uneven blocks or a
-  // busy core still balance. (Which thread runs a block never changes the result.)
-  struct alignas(64) Share {
-    std::atomic<std::size_t> next{0};
-    std::size_t end = 0;
-  };
-  std::vector<Share> share(threads);
-  for (unsigned w = 0; w < threads; ++w) {
-    share[w].next.store(blocks * w / threads, std::memory_order_relaxed);
-    share[w].end = blocks * (w + 1) / threads;
-  }
-  detail::pool().run(threads, [&](unsigned self) {
-    for (unsigned k = 0; k < threads; ++k) {
-      Share& s = share[(self + k) % threads];
-      for (;;) {
-        const std::size_t b = s.next.fetch_add(1, std::memory_order_relaxed);
-        if (b >= s.end) break;
-        const std::size_t begin = b * grain;
-        body(begin, std::min(n, begin + grain));
-      }
+  std::atomic<std::size_t> next{0};
+  detail::pool().run(threads, [&](unsigned) {
+    for (;;) {
+      const std::size_t b = next.fetch_add(1, std::memory_order_relaxed);
+      if (b >= blocks) return;
+      const std::size_t begin = b * grain;
+      body(begin, std::min(n, begin + grain));
     }
   });
 }

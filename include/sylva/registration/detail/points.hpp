@@ -203,7 +203,8 @@ inline bool nearest_within(const Tree& tree, const Eigen::Vector3d& p, float d2_
   const Eigen::Vector3d& a = tree.anchor();
   for (int d = 0; d < 3; ++d) q[d] = static_cast<float>(p[d] - a[d]);
   float d2 = 0.0f;
-  return tree.nearest_within_packed(q, d2_max, idx, d2);  // the ball bounds the search
+  if (tree.knn_packed(q, 1, &idx, &d2) == 0) return false;
+  return d2 <= d2_max;
 }
 
 /// Fitness of T: share of source points with a target point within d_max, their RMS

@@ -13,9 +13,7 @@
 ///   q with |p − q| ≤ |p − q_c| satisfies |q − q_c| ≤ |q − p| + |p − q_c| ≤ 2|p − q_c|
 ///   < r_k(c), so q is among c's k neighbours, all of which the walk compared with c.
 ///
-/// Without the proof the query falls back to the k-d tree, searched only within 2 d_max
-/// (a point with nothing there keeps that bound as its distance, and is skipped until it
-/// has moved d_max). Two cheaper tests come first,
+/// Without the proof the query falls back to the k-d tree. Two cheaper tests come first,
 /// both from the triangle inequality on what the last exact answer left (the nearest
 /// point c at distance d, every other point at least g away) and the distance m the
 /// source point has moved since: if d − m > d_max, no target point can be within d_max
@@ -84,10 +82,7 @@ inline NeighbourGraph make_neighbour_graph(const Tree& tree, const Points& pts, 
 
 /// Per source point state of the warm search.
 struct WarmState {
-  /// `near` of a point whose last query found no target point within 2 d_max (its `dist`
-  /// is then that lower bound)
-  static constexpr std::uint32_t far = spatial::no_index - 1;
-  std::vector<std::uint32_t> near;  ///< last exact nearest target point (spatial::no_index: none yet; far)
+  std::vector<std::uint32_t> near;  ///< last exact nearest target point (spatial::no_index: none yet)
   std::vector<float> dist;          ///< its distance then, m
   std::vector<float> gap;           ///< lower bound on the distance of every other target point then, m
   std::vector<float> moved;         ///< how far the point has moved since, m (upper bound)
@@ -113,8 +108,6 @@ inline bool warm_nearest_within(const Tree& tree, const NeighbourGraph& g, WarmS
   float q[3];
   for (int d = 0; d < 3; ++d) q[d] = static_cast<float>(p[d] - a[d]);
   std::uint32_t c = st.near[i];
-  // the tree's ball: 2 d_max, or the walk's best distance (the nearest is no farther)
-  float ball2 = 4.0f * d2_max;
   if (c != spatial::no_index && !g.empty()) {
     const double moved = static_cast<double>(st.moved[i]) + step;
     const double dist = static_cast<double>(st.dist[i]);
@@ -123,11 +116,6 @@ inline bool warm_nearest_within(const Tree& tree, const NeighbourGraph& g, WarmS
       st.moved[i] = static_cast<float>(moved * (1.0 + 1e-6));  // rounding up keeps it a bound
       return false;
     }
-    if (c == WarmState::far) c = spatial::no_index;  // nothing to walk from: the tree
-  }
-  if (c != spatial::no_index && !g.empty()) {
-    const double moved = static_cast<double>(st.moved[i]) + step;
-    const double dist = static_cast<double>(st.dist[i]);
     // c is still the nearest: it got at most `moved` farther, the others at most that nearer
     if (dist + 2.0 * moved + 4.0 * g.margin_m < static_cast<double>(st.gap[i])) {
       st.moved[i] = static_cast<float>(moved * (1.0 + 1e-6));
@@ -169,25 +157,10 @@ inline bool warm_nearest_within(const Tree& tree, const NeighbourGraph& g, WarmS
       }
       c = best;
     }
-    // (enlarged by a rounding allowance: the walk's metric need not be the tree's bit for bit)
-    ball2 = std::min(ball2, bd * (1.0f + 1e-5f) + 1e-12f);
   }
-  // the tree, in that ball: with nothing within 2 d_max only that lower bound on the
-  // distance is kept (enough for the skip test while the point moves less than d_max)
   float d2 = 0.0f;
   std::uint32_t j = spatial::no_index;
-  if (!tree.nearest_within_packed(q, ball2, j, d2)) {
-    if (tree.size() == 0) return false;
-    const float far2 = 4.0f * d2_max;
-    if (ball2 < far2 && !tree.nearest_within_packed(q, far2, j, d2)) ball2 = far2;  // (never: safety)
-    if (ball2 >= far2) {
-      st.near[i] = WarmState::far;
-      st.dist[i] = std::sqrt(far2) * (1.0f - 1e-6f);  // every target point is farther
-      st.gap[i] = 0.0f;
-      st.moved[i] = 0.0f;
-      return false;
-    }
-  }
+  if (tree.knn_packed(q, 1, &j, &d2) == 0) return false;
   st.near[i] = j;
   st.dist[i] = std::sqrt(d2) * (1.0f - 1e-6f);  // rounding down keeps it a lower bound
   st.gap[i] = 0.0f;                              // unknown: the next query walks
