@@ -6,6 +6,8 @@
 //
 // Run: bench_registration [OUT_DIR] [points] [translation_eps_m] [rotation_eps_deg]
 //      (tolerances default to the peers' defaults, 1e-3 m and 0.1 deg)
+//      env BENCH_THREADS: thread counts to run (default "1,2"); run_registration.sh runs
+//      the 1-thread rows under `taskset -c 0` (one core, as for the peers)
 //
 // Each method runs twice: with the peers' parameter test (update below eps_m and
 // eps_deg) and with sylva's point-motion test (`+motion`: no source point moves more
@@ -25,6 +27,7 @@
 #include <numeric>
 #include <random>
 #include <string>
+#include <vector>
 
 using namespace sylva;
 using namespace sylva::registration;
@@ -61,7 +64,22 @@ int main(int argc, char** argv) {
   std::printf("%-8s %-22s %8s %8s %6s %14s %14s\n", "threads", "method", "time(s)", "cpu(s)", "iter", "planim.RMSE",
               "altim.RMSE");
   auto cpu_now = [] { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; };
-  for (unsigned threads : {1u, 2u}) {
+  std::vector<unsigned> thread_counts;
+  {
+    const char* env = std::getenv("BENCH_THREADS");
+    std::string list = env && *env ? env : "1,2";
+    for (std::size_t pos = 0; pos < list.size();) {
+      const std::size_t comma = std::min(list.find(',', pos), list.size());
+      const int t = std::atoi(list.substr(pos, comma - pos).c_str());
+      if (t < 1) {
+        std::fprintf(stderr, "bench_registration: BENCH_THREADS must be a list of thread counts >= 1, got '%s'\n", list.c_str());
+        return 2;
+      }
+      thread_counts.push_back(static_cast<unsigned>(t));
+      pos = comma + 1;
+    }
+  }
+  for (unsigned threads : thread_counts) {
     for (int variant = 0; variant < 4; ++variant) {
       const IcpMethod m = variant % 2 ? IcpMethod::plane_to_plane : IcpMethod::point_to_plane;
       IcpOptions o;

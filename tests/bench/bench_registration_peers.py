@@ -6,7 +6,11 @@ settings: one correspondence distance of 1 m, k = 20 neighbours for normals /
 covariances, at most 64 iterations, stop at 1e-3 m / 0.1 deg (small_gicp's defaults).
 
   bench_registration_peers.py DIR [--threads 1,2] [--repeat 3] [--peers small_gicp,open3d]
-                              [--sylva RESULTS.txt]
+                              [--sylva RESULTS.txt] [--pin1 CPU|none]
+
+"1 thread" means one core: the 1-thread runs are pinned to CPU --pin1 (default 0, as
+`taskset -c 0`; "none" leaves them free), because Open3D's registration does not follow
+OMP_NUM_THREADS=1 (session 5: CPU 1.9x its wall). Other thread counts are not pinned.
 
 Peers (pip: small-gicp, open3d, numpy):
   small_gicp  PointCloud + KdTree + estimate_normals_covariances(k=20) + align(
@@ -156,6 +160,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--peers", default="small_gicp,open3d")
     ap.add_argument("--sylva", help="bench_registration's output, for the side-by-side table")
+    ap.add_argument("--pin1", default="0", help="CPU for the 1-thread runs (taskset -c), or 'none'")
     ap.add_argument("--worker", nargs=2, help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.worker:
@@ -166,8 +171,12 @@ def main():
     for peer in a.peers.split(","):
         for t in a.threads.split(","):
             env = dict(os.environ, OMP_NUM_THREADS=t)
+            pin = None
+            if t == "1" and a.pin1 != "none":
+                cpu = int(a.pin1)
+                pin = lambda: os.sched_setaffinity(0, {cpu})  # noqa: E731 (child only, before exec)
             out = subprocess.run([sys.executable, __file__, a.dir, "--repeat", str(a.repeat), "--worker", peer, t],
-                                 env=env, capture_output=True, text=True)
+                                 env=env, capture_output=True, text=True, preexec_fn=pin)
             if out.returncode != 0:
                 print(f"{peer} ({t} threads) failed:\n{out.stderr}", file=sys.stderr)
                 continue

@@ -5,7 +5,11 @@
 # and prints one side-by-side table (time, iterations, planimetric / altimetric RMSE).
 #
 #   tests/bench/run_registration.sh [BUILD_DIR]      (default: build-bench beside the sources)
-#   env: THREADS (1,2), REPEAT (3), PEERS (small_gicp,open3d)
+#   env: THREADS (1,2), REPEAT (3), PEERS (small_gicp,open3d), PIN1 (0: the CPU of the
+#        1-thread runs, for sylva and the peers alike: `taskset -c 0`; "none": unpinned)
+#
+# "1 thread" means one core for everyone: Open3D does not follow OMP_NUM_THREADS=1 in its
+# registration (it used ~2 cores), so the 1-thread rows run pinned to one CPU.
 #
 # The peers live in a venv BUILD_DIR/benchenv (created on first use: pip install
 # small-gicp open3d numpy). Open3D's wheel needs libusb-1.0 (Debian: libusb-1.0-0).
@@ -17,6 +21,7 @@ build="${1:-$src/build-bench}"
 threads="${THREADS:-1,2}"
 repeat="${REPEAT:-3}"
 peers="${PEERS:-small_gicp,open3d}"
+pin1="${PIN1:-0}"
 
 cmake -S "$src" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DSYLVA_BUILD_BENCH=ON >/dev/null
 ninja -C "$build" bench_registration >/dev/null
@@ -34,11 +39,17 @@ fi
 out="$build/registration_pair"
 mkdir -p "$out"
 echo "load before: $(uptime)"
-"$build/tests/bench/bench_registration" "$out" | tee "$build/registration_sylva.txt"
+: > "$build/registration_sylva.txt"
+for t in ${threads//,/ }; do
+  pin=()
+  if [ "$t" = 1 ] && [ "$pin1" != none ]; then pin=(taskset -c "$pin1"); fi
+  BENCH_THREADS="$t" "${pin[@]}" "$build/tests/bench/bench_registration" "$out" | tee -a "$build/registration_sylva.txt"
+done
 "$venv/bin/python" "$src/tests/bench/bench_registration_peers.py" "$out" --threads "$threads" --repeat "$repeat" \
-  --peers "$peers" --sylva "$build/registration_sylva.txt"
+  --peers "$peers" --sylva "$build/registration_sylva.txt" --pin1 "$pin1"
 if [ -x "$build/tests/bench/bench_pcl" ]; then
   echo "--- PCL 1.13 (1 thread), same pair and initial pose:"
-  "$build/tests/bench/bench_pcl" registration "$out" --repeat "$repeat"
+  if [ "$pin1" != none ]; then taskset -c "$pin1" "$build/tests/bench/bench_pcl" registration "$out" --repeat "$repeat"
+  else "$build/tests/bench/bench_pcl" registration "$out" --repeat "$repeat"; fi
 fi
 echo "load after: $(uptime)"
