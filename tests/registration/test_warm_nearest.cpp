@@ -28,53 +28,6 @@ bool tree_nearest_within(const D::Tree& tree, const Eigen::Vector3d& p, float d2
 }
 }  // namespace
 
-TEST_CASE("KdTree::nearest_within_packed: the unbounded nearest when it is in the ball, else none; ties by index") {
-  // oracle: brute force over the packed float coordinates (same metric), ties to the
-  // smaller index; duplicates and points at exactly the ball's radius included
-  D::Points tgt = regtest::surface_scene(8.0, 0.3, true, 5);
-  const std::size_t n = tgt.size();
-  for (std::size_t i = 0; i < n; i += 3) tgt.push_back(tgt[i]);  // exact duplicates
-  const D::Tree tree(tgt);
-  std::vector<float> xyz(3 * tgt.size());
-  for (std::size_t i = 0; i < tgt.size(); ++i)
-    for (int d = 0; d < 3; ++d) xyz[3 * i + static_cast<std::size_t>(d)] = static_cast<float>(tgt[i][d] - tree.anchor()[d]);
-  std::mt19937_64 rng(9);
-  std::uniform_real_distribution<double> u(-6.0, 14.0), uz(-3.0, 8.0);
-  std::size_t inside = 0, outside = 0, wrong = 0;
-  for (int t = 0; t < 3000; ++t) {
-    float q[3];
-    if (t % 10 == 0) {  // on a target point: distance 0 to it and to its duplicate
-      const std::size_t k = static_cast<std::size_t>(t) % tgt.size();
-      for (int d = 0; d < 3; ++d) q[d] = xyz[3 * k + static_cast<std::size_t>(d)];
-    } else {
-      const Eigen::Vector3d p(u(rng), u(rng), uz(rng));
-      for (int d = 0; d < 3; ++d) q[d] = static_cast<float>(p[d] - tree.anchor()[d]);
-    }
-    std::uint32_t best = spatial::no_index;
-    float bd = 0.0f;
-    for (std::uint32_t i = 0; i < tgt.size(); ++i) {
-      const float d2 = D::packed_d2(q, &xyz[3 * std::size_t{i}]);
-      if (best == spatial::no_index || d2 < bd) {
-        bd = d2;
-        best = i;
-      }
-    }
-    // radii below, at and above the nearest distance
-    for (const float r2 : {0.25f, 1.0f, bd, bd * 0.999f}) {
-      std::uint32_t j = spatial::no_index;
-      float d2 = -1.0f;
-      const bool f = tree.nearest_within_packed(q, r2, j, d2);
-      const bool want = bd <= r2;
-      if (f != want || (f && (j != best || d2 != bd))) ++wrong;
-      (want ? inside : outside) += 1;
-    }
-  }
-  MESSAGE(inside << " queries with the nearest in the ball, " << outside << " without; " << wrong << " wrong");
-  CHECK(inside > 3000);
-  CHECK(outside > 3000);
-  CHECK(wrong == 0);
-}
-
 TEST_CASE("warm_nearest_within: the same answers as the k-d tree over a sequence of poses, small to large steps") {
   // target: the bumpy terrain with stems; source: another sample of it, spread beyond
   // the target so that some points have no neighbour within d_max

@@ -239,20 +239,6 @@ public:
     return rs.size();
   }
 
-  /// @brief The nearest point of a packed-frame query within squared distance r2
-  ///        (closed ball; ties by the smaller range index, as knn_packed with k = 1).
-  ///        Cheaper than knn_packed when q may be far from every point: the ball bounds
-  ///        the search from the start. @return false (outputs unset) when none is within.
-  bool nearest_within_packed(const Scalar* q, Scalar r2, std::uint32_t& idx, Scalar& d2) const {
-    if (empty() || !(r2 >= Scalar(0))) return false;
-    detail::NearestWithinCollector<Scalar> rs(r2, order_.data());
-    engine_->findNeighbors(rs, q, detail::exact_search_params<Scalar>());
-    if (rs.size() == 0) return false;
-    idx = rs.index();
-    d2 = rs.sq_dist();
-    return true;
-  }
-
   /// @brief All points with squared distance <= r2 of a packed-frame query, into a
   ///        reusable buffer of (squared distance, range index), sorted.
   void radius_packed(const Scalar* q, Scalar r2, std::vector<std::pair<Scalar, std::uint32_t>>& out,

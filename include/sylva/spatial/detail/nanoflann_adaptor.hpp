@@ -150,41 +150,6 @@ private:
   std::uint32_t skip_;
 };
 
-/// The nearest point within a closed ball (squared distance <= r2): the answer of
-/// KnnCollector with k = 1 when that lies in the ball (same order: squared distance,
-/// then the caller's index), nothing otherwise. The ball bounds the search from the
-/// start, so a query with no point near it visits few cells.
-template <class Scalar>
-class NearestWithinCollector {
-public:
-  using DistanceType = Scalar;
-
-  NearestWithinCollector(Scalar r2, const std::uint32_t* order) : worst_(admit_ties(r2)), order_(order) {}
-
-  std::size_t size() const { return found_ ? 1 : 0; }
-  bool full() const { return true; }
-  Scalar worstDist() const { return worst_; }
-  bool addPoint(Scalar d, std::uint32_t internal) {
-    // nanoflann passes d < worst_ only: d <= the ball's r2 or <= the best so far
-    const std::uint32_t id = order_[internal];
-    if (found_ && (d > d2_ || (d == d2_ && id > idx_))) return true;
-    d2_ = d;
-    idx_ = id;
-    found_ = true;
-    worst_ = admit_ties(d);
-    return true;
-  }
-  std::uint32_t index() const { return idx_; }
-  Scalar sq_dist() const { return d2_; }
-
-private:
-  Scalar worst_;
-  const std::uint32_t* order_;
-  Scalar d2_ = Scalar(0);
-  std::uint32_t idx_ = 0;
-  bool found_ = false;
-};
-
 /// Search parameters: a slightly negative eps makes nanoflann's branch pruning
 /// (mindist * (1 + eps) <= worst, with 1 + eps held in float) conservative by ~170
 /// float ulps (float trees) or ~1e-7 relative (double trees), so rounding in its
